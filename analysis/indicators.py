@@ -7,7 +7,7 @@ detection techniques to spiral bevel gear fatigue data", NASA technical memorand
 Stewart 1977, M6A/M8A after Martin 1989, NA4 after Zakrajsek et al. 1993; the same definitions are
 collected in Lebold et al., "Review of vibration analysis methods for gearbox diagnostics and
 prognostics", Proc. 54th MFPT meeting, 2000, pp. 623-634). ``x`` is a signal of ``N`` points,
-``d`` the difference signal, ``r`` the residual signal (see :mod:`analysis.tsa`), bars are means:
+``d`` the difference signal, ``r`` the residual signal (see :mod:`cemg.analysis.tsa`), bars are means:
 
 * RMS = sqrt(1/N sum x_i^2)                                   (not mean-removed)
 * kurtosis = N sum (x_i - xbar)^4 / [sum (x_i - xbar)^2]^2     (Pearson; 3 for a Gaussian)

@@ -3,13 +3,13 @@
 One signal (vibration ``mechanical.y_p`` or stator current ``electrical.i_as``) and the shaft angle of the
 averaged shaft (``mechanical.theta_p``, the cracked pinion, by default) go through:
 
-1. :func:`analysis.noise.awgn` at ``snr_db`` (MATLAB ``'measured'`` power; skipped if ``snr_db is None``);
-2. :func:`analysis.vmd.vmd` with ``K`` modes (default 5);
-3. :func:`analysis.tsa.tsa` of every mode on ``points_per_rev`` angle points per revolution;
+1. :func:`cemg.analysis.noise.awgn` at ``snr_db`` (MATLAB ``'measured'`` power; skipped if ``snr_db is None``);
+2. :func:`cemg.analysis.vmd.vmd` with ``K`` modes (default 5);
+3. :func:`cemg.analysis.tsa.tsa` of every mode on ``points_per_rev`` angle points per revolution;
 4. for every VMD-TSA signal: largest Lyapunov exponent and correlation dimension
-   (:mod:`analysis.chaos`), RMS, kurtosis, crest factor and FM0 of the TSA signal, FM4, M6A and M8A of
+   (:mod:`cemg.analysis.chaos`), RMS, kurtosis, crest factor and FM0 of the TSA signal, FM4, M6A and M8A of
    its difference signal, NA4 (single-record form, i.e. the kurtosis of the residual) of its residual
-   signal (:mod:`analysis.indicators`, :mod:`analysis.tsa`);
+   signal (:mod:`cemg.analysis.indicators`, :mod:`cemg.analysis.tsa`);
 5. one row per mode in a pandas DataFrame, with every setting in its own column.
 
 Units in the table: ``centre_freq_hz`` Hz; ``le_per_rev`` 1/revolution (the TSA's sample spacing is
@@ -19,19 +19,15 @@ Units in the table: ``centre_freq_hz`` Hz; ``le_per_rev`` 1/revolution (the TSA'
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
 from . import chaos, indicators
-from .loader import load_results, sampling_rate
 from .noise import awgn
 from .tsa import tsa, tsa_difference, tsa_residual
 from .vmd import vmd
 
-__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal",
-           "analyse_results"]
+__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal"]
 
 #: VMD settings of the chain: MATLAB's ``vmd`` defaults for the penalty (``PenaltyFactor = 1000``, i.e.
 #: vmdpy ``alpha = 8 pi^2 * 1000``: modes about 0.0036 fs = 360 Hz wide at 100 kHz, one mesh harmonic with
@@ -56,7 +52,7 @@ def _merge(defaults, options, name):
     return out
 
 
-def signal_features(tsa_signal, *, mesh_order=19, n_sidebands=1, shaft_freq_hz=None,
+def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None,
                     lyap_options=None, corr_options=None):
     """Chaotic features and condition indicators of one TSA signal (one revolution, ``P`` points).
 
@@ -90,7 +86,7 @@ def signal_features(tsa_signal, *, mesh_order=19, n_sidebands=1, shaft_freq_hz=N
 
 
 def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5, vmd_options=None,
-                   points_per_rev=4000, mesh_order=19, n_sidebands=1, lyap_options=None,
+                   points_per_rev=4000, mesh_order, n_sidebands=1, lyap_options=None,
                    corr_options=None, channel=None, return_decomposition=False):
     """Run the chain on one signal; one table row per VMD mode.
 
@@ -115,9 +111,9 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
         ``tol``, ``stopping``, ``max_iter``).
     points_per_rev : int, default 4000
         TSA points per revolution.
-    mesh_order : int, default 19
+    mesh_order : int
         Tooth count of the gear on the averaged shaft (mesh order) for FM0 and the residual/difference
-        signals.
+        signals; no default: it is a property of the gear, read from the run (``Z_p``) by the callers.
     n_sidebands : int, default 1
         Sidebands removed around each mesh harmonic for the difference signal.
     lyap_options, corr_options : dict, optional
@@ -186,18 +182,3 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
         return table
     return table, dict(fs=float(fs), x=y[:n_used], modes=dec.modes, centre_freqs_hz=dec.centre_freqs_hz,
                        tsa=np.array(averages))
-
-
-def analyse_results(path, *, channel="mechanical.y_p", angle_channel="mechanical.theta_p", **kwargs):
-    """Load a results file (:func:`analysis.loader.load_results`) and run :func:`analyse_signal` on it.
-
-    ``channel``: the signal column; ``angle_channel``: the shaft angle column (rad). The sampling rate
-    comes from the ``time`` column (which must be uniform). Adds a ``file`` column. Other keyword
-    arguments go to :func:`analyse_signal`.
-    """
-    df, meta = load_results(path, columns=[channel, angle_channel])
-    fs = sampling_rate(df["time"].to_numpy())
-    out = analyse_signal(df[channel].to_numpy(), fs, df[angle_channel].to_numpy(), channel=channel,
-                         **kwargs)
-    out.insert(0, "file", str(Path(path)))
-    return out

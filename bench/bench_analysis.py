@@ -91,7 +91,7 @@ def child(kind, n, iters):
     """Run one measurement in this (fresh) process; print a JSON line."""
     import tracemalloc
 
-    from analysis.vmd import vmd
+    from cemg.analysis.vmd import vmd
 
     x = test_signal(n)
     vmd(x[:2000], 100_000.0, K=5)           # compile / load the cached kernel before measuring
@@ -120,7 +120,7 @@ def run_child(kind, n, iters):
 def bench_vmd(n, iters, numpy_iters, small_n):
     from vmdpy import VMD
 
-    from analysis.vmd import vmd
+    from cemg.analysis.vmd import vmd
 
     print(f"\n== VMD: N = {n:,} samples, K = 5, {iters} sweeps (alpha 2000, tau 0, init 1) ==")
     ours = run_child("ours", n, iters)
@@ -157,8 +157,8 @@ def bench_chaos(n):
 
     import nolds
 
-    from analysis.chaos import correlation_dimension, lyapunov_exponent, mean_period
-    from analysis.tsa import tsa
+    from cemg.analysis.chaos import correlation_dimension, lyapunov_exponent, mean_period
+    from cemg.analysis.tsa import tsa
 
     x_long = test_signal(400_000, seed=1)
     sig = tsa(x_long, 100_000.0, shaft_freq=24.7, points_per_rev=n).average   # one TSA revolution

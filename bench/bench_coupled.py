@@ -22,11 +22,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim import fmu_build  # noqa: E402
-from cosim.cosim_master import run_scenario  # noqa: E402
-from cosim.scenario import parse_scenario  # noqa: E402
+from cemg.fmu import builder as fmu_build  # noqa: E402
+from cemg.cosim.cosim_master import run_scenario  # noqa: E402
+from cemg.cosim.scenario import parse_scenario  # noqa: E402
 
-DEFAULT = Path(__file__).resolve().parent.parent / "cosim" / "scenarios" / "default.toml"
+DEFAULT = Path(__file__).resolve().parent.parent / "study" / "scenarios" / "default.toml"
 H_NS = 10_000  # 10 us
 
 

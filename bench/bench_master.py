@@ -47,8 +47,8 @@ variables = {json.dumps(LOGGED)}
 
 
 def measure_master(steps: int, substeps: int) -> float:
-    from cosim.cosim_master import run_scenario
-    from cosim.scenario import parse_scenario
+    from cemg.cosim.cosim_master import run_scenario
+    from cemg.cosim.scenario import parse_scenario
 
     sc = parse_scenario(scenario_text(steps, substeps), source="bench_master.toml")
     run_scenario(parse_scenario(scenario_text(1000, substeps), source="warmup.toml"), progress=False, write=False)
@@ -63,7 +63,7 @@ def measure_fmpy_high_level(steps: int) -> float:
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from cosim.fmu_build import ensure_fmu
+    from cemg.fmu.builder import ensure_fmu
 
     units = {}
     for alias, name in (("mechanical", "GearPair"), ("electrical", "InductionMotor")):
@@ -102,7 +102,7 @@ def measure_fmpy_high_level(steps: int) -> float:
 def measure_libcosim(steps: int) -> float:
     from libcosim_runner import run_libcosim
 
-    from cosim.fmu_build import ensure_fmu
+    from cemg.fmu.builder import ensure_fmu
 
     fmus = {"mechanical": ensure_fmu("GearPair"), "electrical": ensure_fmu("InductionMotor")}
     conns = [("electrical.T_e", "mechanical.T_e"), ("mechanical.w_m", "electrical.w_m")]
@@ -121,7 +121,7 @@ def main() -> None:
               "fmpy": lambda: measure_fmpy_high_level(args.steps), "libcosim": lambda: measure_libcosim(args.steps)}
         print(json.dumps({"per_step_s": fn[args.mode]()}))
         return
-    from cosim.fmu_build import ensure_fmu
+    from cemg.fmu.builder import ensure_fmu
 
     ensure_fmu("GearPair"), ensure_fmu("InductionMotor")
     res = {}

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from cosim.mesh_stiffness import (GearPair, StiffnessOptions, compute_mesh_stiffness, default_n_points,
+from cemg.stiffness import (GearPair, StiffnessOptions, compute_mesh_stiffness, default_n_points,
                                   iso6336_stiffness, literature_options, pair_stiffness_along_path, plot_stiffness,
                                   stiffness_tables)
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from analysis.study import StudyConfig, run_study  # noqa: E402
+from cemg.study.study import StudyConfig, run_study  # noqa: E402
 
 
 def main():

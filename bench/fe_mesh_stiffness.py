@@ -4,7 +4,7 @@
 
 For contact positions along the whole path of contact, healthy and with the 60 % crack (default crack model,
 Tian 2004: from the base circle at 45 deg): the FE pair stiffness (pinion and gear, each the whole gear held at
-its bore, Hertz pressure on the flank, crack faces in frictionless contact, see cosim/mesh_stiffness/fe.py)
+its bore, Hertz pressure on the flank, crack faces in frictionless contact, see stiffness/fe.py)
 against the analytical one, and the FE with a free slit (faces may interpenetrate: unphysical where the load
 closes the crack); also a mesh-refinement check at the pitch point.
 """
@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from cosim.mesh_stiffness import Crack, GearPair, ToothModel, pair_stiffness_along_path
-from cosim.mesh_stiffness import fe
+from cemg.stiffness import Crack, GearPair, ToothModel, pair_stiffness_along_path
+from cemg.stiffness import fe
 
 
 def main():

@@ -2,7 +2,7 @@
 
     python cosim/cosim_master.py SCENARIO.toml [-o results.parquet]
 
-Algorithm (DESIGN.md 5): communication points ``t_n = t0 + n*h`` (an integer count times the step,
+Algorithm (``docs/architecture.md``): communication points ``t_n = t0 + n*h`` (an integer count times the step,
 never an accumulated sum); Gauss-Seidel by default (each FMU steps in ``order`` and its outputs go to the
 inputs of the FMUs after it at once), Jacobi on request (all FMUs step on the previous outputs, then all
 values are exchanged). Inputs are held constant over a step (zero-order hold). The master knows nothing
@@ -26,15 +26,17 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: make the repository importable
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
 import numpy as np
 import pandas as pd
 
-from cosim import fmu_build
-from cosim.results import write_results
-from cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+try:
+    from cemg.cosim.results import write_results
+    from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+    from cemg.fmu import builder as fmu_build
+except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
+    if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmu"):
+        raise
+    sys.exit(f"cosim_master: the cemg package is not installed ({_exc}); install it first: python -m pip install .")
 
 FMI_STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
@@ -63,9 +65,9 @@ def _sha256(path: Path) -> str:
 
 
 def resolve_fmu(sc: Scenario, alias: str) -> Path:
-    """A project FMU name (built on demand from fmu/<name>/) or a .fmu path relative to the scenario."""
+    """A project FMU name (built on demand by :mod:`cemg.fmu.builder`) or a .fmu path relative to the scenario."""
     ref = sc.fmus[alias].fmu
-    if (fmu_build.FMU_SOURCE_DIR / ref / "model.c").is_file():
+    if fmu_build.is_project_fmu(ref):
         return fmu_build.ensure_fmu(ref)
     path = Path(ref) if Path(ref).is_absolute() else sc.base_dir / ref
     if not path.is_file():
@@ -232,6 +234,20 @@ def _describe(descriptions: dict, qualified: str) -> dict:
     return {"unit": v.unit or "", "description": v.description or ""}
 
 
+def _parameter_values(md, given: dict) -> dict:
+    """Every parameter of an FMU with the value the run used: the scenario's, else the declared start."""
+    cast = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1"), "String": str}
+    out = {}
+    for v in md.modelVariables:
+        if v.causality == "parameter" and v.start is not None:
+            try:
+                out[v.name] = cast.get(v.type, str)(v.start)
+            except ValueError:
+                out[v.name] = v.start
+    out.update(given)
+    return out
+
+
 def _versions() -> dict:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -285,8 +301,10 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
         "connections": [f"{s} -> {t}" for t, s in sc.connections],
         "fmus": {a: {"fmu": sc.fmus[a].fmu, "file": paths[a].name, "sha256": _sha256(paths[a]),
                      "model_name": descriptions[a].modelName, "guid": descriptions[a].guid,
-                     "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs} for a in sc.fmus},
+                     "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs,
+                     "parameter_values": _parameter_values(descriptions[a], sc.fmus[a].parameters)} for a in sc.fmus},
         "columns": {q: _describe(descriptions, q) for q in sc.log},
+        "labels": sc.labels,
         "versions": _versions(),
     }
     log = None

@@ -39,16 +39,52 @@ def write_results(path: str | Path, time_s: np.ndarray, columns: dict, metadata:
     return path
 
 
-def read_results(path: str | Path):
-    """Read a results file: ``(pandas.DataFrame, metadata dict)``."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"results file {path} does not exist")
+class ResultsFileError(ValueError):
+    """The file exists but is not a usable cemg results file (the message names the file)."""
+
+
+def read_metadata(path: str | Path) -> dict:
+    """The ``cemg`` metadata of a results file, without reading its columns."""
+    return _open(path)[1]
+
+
+def read_results(path: str | Path, columns=None):
+    """Read a results file: ``(pandas.DataFrame, metadata dict)``; the one reader of the project.
+
+    ``columns``: read only these (``time`` is always read). Raises ``FileNotFoundError`` (the file does not
+    exist) or :class:`ResultsFileError` (not Parquet, no or unreadable ``cemg`` metadata, no ``time``
+    column, a requested column missing); every message names the file.
+    """
+    p, meta, names = _open(path)
+    cols = None
+    if columns is not None:
+        missing = [c for c in columns if c not in names]
+        if missing:
+            raise ResultsFileError(f"results file {p} has no column(s) {missing}; it has {names}")
+        cols = ["time"] + [c for c in columns if c != "time"]
+    return pq.read_table(p, columns=cols).to_pandas(), meta
+
+
+def _open(path):
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"results file not found: {p}")
+    if not p.is_file():
+        raise ResultsFileError(f"not a results file (not a regular file): {p}")
     try:
-        table = pq.read_table(path)
-    except Exception as exc:
-        raise ValueError(f"{path}: not a Parquet results file ({exc})") from None
-    meta = table.schema.metadata or {}
-    if METADATA_KEY not in meta:
-        raise ValueError(f"{path}: Parquet file without the 'cemg' metadata: not a CEMG results file")
-    return table.to_pandas(), json.loads(meta[METADATA_KEY])
+        schema = pq.read_schema(p)
+    except (pa.ArrowException, OSError) as exc:
+        raise ResultsFileError(f"not a results file (not a readable Parquet file): {p}: {exc}") from None
+    raw = (schema.metadata or {}).get(METADATA_KEY)
+    if raw is None:
+        raise ResultsFileError(f"not a cemg results file (no {METADATA_KEY!r} entry in the Parquet schema "
+                               f"metadata): {p}")
+    try:
+        meta = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultsFileError(f"results file has unreadable {METADATA_KEY!r} metadata (not JSON): {p}: {exc}") from None
+    if not isinstance(meta, dict):
+        raise ResultsFileError(f"results file {p}: the {METADATA_KEY!r} metadata is not a JSON object")
+    if "time" not in schema.names:
+        raise ResultsFileError(f"results file has no 'time' column: {p} (columns: {schema.names})")
+    return p, meta, schema.names

@@ -14,7 +14,7 @@ inputs, fixes the communication step and the windows, and lists the variables to
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
 
     [fmus.electrical]
-    fmu = "InductionMotor"   # a project FMU (built on demand from fmu/) or a path to a .fmu file
+    fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmu) or a path to a .fmu file
     parameters = { V_ll = 400.0, f_s = 50.0 }
     inputs = { }             # constant values of unconnected inputs (e.g. a prescribed speed)
 
@@ -24,6 +24,9 @@ inputs, fixes the communication step and the windows, and lists the variables to
 
     [log]
     variables = ["mechanical.y_p", "electrical.i_as"]
+
+    [labels]                 # free key = value pairs copied into the results metadata ("labels")
+    crack_percent = 0.0      # (a study's Case writes its labels here; the master only carries them)
 
 Every problem is reported by ``ScenarioError`` with the file, the key and what is allowed; the checks
 that need the FMUs' model descriptions are in ``validate``.
@@ -43,7 +46,7 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 SIMULATION_KEYS = {"step_s", "start_time_s", "settle_time_s", "duration_s", "algorithm", "order", "seed", "output",
                    "description"}
 FMU_KEYS = {"fmu", "parameters", "inputs"}
-TOP_KEYS = {"simulation", "fmus", "connections", "log", "study"}
+TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study"}
 
 
 class ScenarioError(ValueError):
@@ -74,6 +77,7 @@ class Scenario:
     order: list = field(default_factory=list)
     seed: int = 0
     output: Path | None = None
+    labels: dict = field(default_factory=dict)  # [labels]: carried into the results metadata unchanged
     extra: dict = field(default_factory=dict)   # sections other stages read (e.g. [study])
 
     @property
@@ -149,6 +153,12 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
 
     sc = Scenario(source=source, text=text, base_dir=Path(base_dir), fmus=fmus, connections=connections, log=log,
                   extra={k: v for k, v in doc.items() if k == "study"})
+    labels = doc.get("labels", {})
+    _require_table(source, "labels", labels)
+    bad = sorted(k for k, v in labels.items() if isinstance(v, (dict, list)))
+    if bad:
+        raise sc.err("labels", f"{bad}: a label must be a number, a string or a boolean")
+    sc.labels = dict(labels)
     for name in ("step_s", "start_time_s", "settle_time_s", "duration_s"):
         if name in sim:
             value = sim[name]

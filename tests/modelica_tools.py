@@ -406,7 +406,7 @@ def class_kind(qualified: str) -> str:
 # ---------------------------------------------------------------------------------------------------------
 # Mesh stiffness tables for the Modelica side
 # ---------------------------------------------------------------------------------------------------------
-TABLE_DIR = REPO_ROOT / "cosim" / "resources" / "stiffness"
+TABLE_DIR = REPO_ROOT / "stiffness" / "resources"
 
 
 def reduce_rows(table) -> np.ndarray:
@@ -436,7 +436,7 @@ def lookup(kab: np.ndarray, theta) -> tuple:
 
 def downsample(table, step: int):
     """Every ``step``-th row of a table (still a valid table on the coarser uniform grid)."""
-    from cosim.stiffness_table import StiffnessTable
+    from cemg.stiffness.table_file import StiffnessTable
 
     n = table.n_points // step
     return StiffnessTable(theta_p=2 * np.pi * np.arange(n) / n, k_mesh=table.k_mesh[:n * step:step].copy(),

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from cosim.stiffness_table import read_table
+from cemg.stiffness.table_file import read_table
 
 # ------------------------------------------------------------------ parameters
 
@@ -371,19 +371,12 @@ def natural_frequencies(gp: GearParams, k_mesh: float) -> np.ndarray:
 
 
 def resolve_table_spec(spec: str, resources=None) -> str:
-    """The table the GearPair FMU takes for its ``stiffness_table`` parameter: the first candidate of
-    the ';'-separated list that exists, absolute, else in the FMU's resources (the files of
-    cosim/resources/stiffness/), else relative to the working directory."""
+    """The table the GearPair FMU takes for its ``stiffness_table`` parameter (the project's resolver)."""
     from pathlib import Path
 
-    res = Path(resources) if resources else Path(__file__).resolve().parent.parent / "cosim" / "resources" / "stiffness"
-    for cand in (c.strip() for c in spec.split(";")):
-        if not cand:
-            continue
-        for p in ([Path(cand)] if Path(cand).is_absolute() else [res / cand, Path(cand)]):
-            if p.is_file():
-                return str(p)
-    raise FileNotFoundError(f"no table of {spec!r} exists")
+    from cemg.stiffness.table_file import resolve_table
+
+    return str(resolve_table(spec, None if resources is None else [Path(resources), Path.cwd()]))
 
 
 def stored_energy(gp: GearParams, x: np.ndarray) -> float:

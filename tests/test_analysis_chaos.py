@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from analysis.chaos import (correlation_dimension, default_radii, delay_embedding, lyapunov_exponent,
+from cemg.analysis.chaos import (correlation_dimension, default_radii, delay_embedding, lyapunov_exponent,
                             mean_period)
 
 

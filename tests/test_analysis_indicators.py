@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from analysis.indicators import (crest_factor, fm0, fm4, kurtosis, m6a, m8a, mesh_harmonic_amplitudes,
+from cemg.analysis.indicators import (crest_factor, fm0, fm4, kurtosis, m6a, m8a, mesh_harmonic_amplitudes,
                                  na4, na4_ensemble, rms)
 
 X = np.array([1.0, -1.0, 2.0, -2.0, 0.0])   # mean 0, sum x^2 = 10, sum x^4 = 34, x^6 130, x^8 514

@@ -7,8 +7,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from analysis.pipeline import VMD_DEFAULTS, analyse_results, analyse_signal, signal_features
-from analysis.tsa import tsa
+from cemg.analysis.pipeline import VMD_DEFAULTS, analyse_signal, signal_features
+from cemg.study.run_analysis import analyse_results
+from cemg.analysis.tsa import tsa
 
 FS = 20_000.0
 
@@ -25,7 +26,7 @@ def gear_like(n=30_001, f_shaft=24.7, Z=19, crack=0.3):
 @pytest.fixture(scope="module")
 def table():
     x, theta = gear_like()
-    return analyse_signal(x, FS, theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p")
+    return analyse_signal(x, FS, mesh_order=19, angle=theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p")
 
 
 def test_one_row_per_mode_with_settings(table):
@@ -50,9 +51,9 @@ def test_one_row_per_mode_with_settings(table):
 
 def test_deterministic(table):
     x, theta = gear_like()
-    again = analyse_signal(x, FS, theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p")
+    again = analyse_signal(x, FS, mesh_order=19, angle=theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p")
     pd.testing.assert_frame_equal(table, again)
-    other = analyse_signal(x, FS, theta, snr_db=5.0, seed=5, points_per_rev=800)
+    other = analyse_signal(x, FS, mesh_order=19, angle=theta, snr_db=5.0, seed=5, points_per_rev=800)
     assert not np.allclose(other["cd"], table["cd"])
 
 
@@ -72,7 +73,7 @@ def test_options_and_results_file(tmp_path):
     tab = tab.replace_schema_metadata({**(tab.schema.metadata or {}), b"cemg": json.dumps({"seed": 1}).encode()})
     p = tmp_path / "run.parquet"
     pq.write_table(tab, p)
-    out = analyse_results(p, snr_db=None, K=3, points_per_rev=800,
+    out = analyse_results(p, snr_db=None, K=3, points_per_rev=800, mesh_order=19,
                           vmd_options=dict(penalty_factor=50.0, stopping="absolute", tol=1e-6),
                           lyap_options=dict(trajectory_len=10), corr_options=dict(emb_dim=2))
     assert len(out) == 3 and (out["file"] == str(p)).all() and out["snr_db"].isna().all()
@@ -86,22 +87,22 @@ def test_bad_input():
     back = theta.copy()
     back[500] = back[499] - 0.1
     with pytest.raises(ValueError, match="angle must be strictly increasing"):
-        analyse_signal(x, FS, back, snr_db=0.0, seed=0, points_per_rev=800)
+        analyse_signal(x, FS, mesh_order=19, angle=back, snr_db=0.0, seed=0, points_per_rev=800)
     with pytest.raises(ValueError, match="snr_db must be a finite"):
-        analyse_signal(x, FS, theta, snr_db=np.inf, seed=0, points_per_rev=800)
+        analyse_signal(x, FS, mesh_order=19, angle=theta, snr_db=np.inf, seed=0, points_per_rev=800)
     with pytest.raises(ValueError, match="same length"):
-        analyse_signal(x, FS, theta[:-5], snr_db=0.0, seed=0)
+        analyse_signal(x, FS, mesh_order=19, angle=theta[:-5], snr_db=0.0, seed=0)
     with pytest.raises(ValueError, match="unknown setting"):
-        analyse_signal(x, FS, theta, vmd_options=dict(alfa=1.0))
+        analyse_signal(x, FS, mesh_order=19, angle=theta, vmd_options=dict(alfa=1.0))
     with pytest.raises(ValueError, match="K = 5000"):
-        analyse_signal(x, FS, theta, K=5000)
+        analyse_signal(x, FS, mesh_order=19, angle=theta, K=5000)
     with pytest.raises(ValueError, match="seed"):
-        analyse_signal(x, FS, theta, seed=1.5)
+        analyse_signal(x, FS, mesh_order=19, angle=theta, seed=1.5)
 
 
 def test_decomposition_returned_for_figures_is_what_the_table_was_computed_from(table):
     x, theta = gear_like()
-    again, dec = analyse_signal(x, FS, theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p",
+    again, dec = analyse_signal(x, FS, mesh_order=19, angle=theta, snr_db=5.0, seed=4, points_per_rev=800, channel="mechanical.y_p",
                                 return_decomposition=True)
     pd.testing.assert_frame_equal(table, again)
     assert dec["modes"].shape[0] == 5 and dec["tsa"].shape == (5, 800)

@@ -7,9 +7,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from analysis.envelope import envelope, envelope_spectrum
-from analysis.loader import ResultsFileError, load_results, sampling_rate
-from analysis.noise import awgn, measured_snr_db, signal_power
+from cemg.analysis.envelope import envelope, envelope_spectrum
+from cemg.analysis.sampling import sampling_rate
+from cemg.cosim.results import ResultsFileError, read_results as load_results
+from cemg.analysis.noise import awgn, measured_snr_db, signal_power
 
 
 # ---------------------------------------------------------------------------------- awgn

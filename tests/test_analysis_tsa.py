@@ -3,7 +3,7 @@ inputs, regular/residual/difference signals, errors."""
 import numpy as np
 import pytest
 
-from analysis.tsa import (angle_from_pulses, order_mask, pulse_times_from_tacho, tsa, tsa_difference,
+from cemg.analysis.tsa import (angle_from_pulses, order_mask, pulse_times_from_tacho, tsa, tsa_difference,
                           tsa_regular, tsa_residual)
 
 

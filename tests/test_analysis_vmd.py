@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from vmdpy import VMD
 
-from analysis.vmd import alpha_to_penalty_factor, penalty_factor_to_alpha, vmd
+from cemg.analysis.vmd import alpha_to_penalty_factor, penalty_factor_to_alpha, vmd
 
 
 def _signal(n, seed=0, fs=1000.0):
@@ -160,7 +160,7 @@ def test_bad_signals():
 
 def test_peak_initialisation_starts_at_the_spectral_peaks_and_converges_there():
     """init='peaks' (MATLAB's InitializeMethod 'peaks'): the modes start at, and settle on, the tones."""
-    from analysis.vmd import vmd
+    from cemg.analysis.vmd import vmd
 
     fs = 20_000.0
     t = np.arange(30_001) / fs        # odd length too
@@ -176,7 +176,7 @@ def test_peak_initialisation_starts_at_the_spectral_peaks_and_converges_there():
 
 @pytest.mark.parametrize("init", ["spectrum", [100.0], [100.0, 2e4]])
 def test_bad_initialisation_is_refused(init):
-    from analysis.vmd import vmd
+    from cemg.analysis.vmd import vmd
 
     x = np.sin(np.arange(1000) * 0.3)
     with pytest.raises(ValueError, match="init"):

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import tomli_w
 
-from cosim.cosim_master import run_scenario
-from cosim.scenario import parse_scenario
+from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.scenario import parse_scenario
 
 from reference_models import (GearParams, MotorParams, coupled_rk4, gear_initial_state, resolve_table_spec,
                               stored_energy)
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "cosim" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parent.parent / "study" / "scenarios"
 H = 1e-5
 F_S = 50.0
 Z_P, Z_G = 19, 48
@@ -66,7 +66,8 @@ def default_run():
 
 def test_scenarios_are_consistent():
     """Every reference scenario: the two FMUs, T_e and w_m exchanged, Gauss-Seidel mechanical first,
-    10 us, 4 s logged, the SI load of its name, a table list ending at the square-wave table."""
+    10 us, 4 s logged, the SI load of its name, exactly one table: the IAM-TVMS table of its case (the
+    square-wave placeholder only where a scenario names it)."""
     loads = {"25lb": 2.825, "50lb": 5.649}
     names = ["default"] + [f"{c}_{l}" for l in loads for c in ("healthy", "crack20", "crack40", "crack60")]
     for name in names:
@@ -78,8 +79,7 @@ def test_scenarios_are_consistent():
         assert sim["algorithm"] == "gauss-seidel" and sim["order"] == ["mechanical", "electrical"]
         assert sim["step_s"] == 1e-5 and sim["duration_s"] == 4.0 and sim["settle_time_s"] >= 1.0
         assert mech["T_L"] == loads[load]
-        tables = mech["stiffness_table"].split(";")
-        assert tables[-1] == f"square_crack{crack:02d}.txt" and tables[0].startswith(f"tvms_crack{crack:02d}")
+        assert mech["stiffness_table"] == f"tvms_crack{crack:02d}{'' if load == '25lb' else '_' + load}.txt"
         for v in ["mechanical.y_p", "mechanical.a_yp", "mechanical.theta_p", "mechanical.w_p", "mechanical.w_m",
                   "mechanical.theta_g", "mechanical.N_mesh", "mechanical.K_mesh", "electrical.T_e",
                   "electrical.i_as", "electrical.i_bs", "electrical.i_cs"]:
@@ -223,8 +223,8 @@ def test_cosimulation_error_during_the_start(default_run):
 
 
 def test_default_job(tmp_path):
-    from cosim.default_job import run_default_job
-    from cosim.results import read_results
+    from cemg.study.default_job import run_default_job
+    from cemg.cosim.results import read_results
 
     paths = run_default_job(tmp_path, progress=False)
     df, meta = read_results(paths["results"])

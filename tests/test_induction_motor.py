@@ -11,8 +11,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.cosim_master import run_scenario
-from cosim.scenario import parse_scenario
+from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.scenario import parse_scenario
 
 DEFAULTS = dict(V_ll=400.0, f_s=50.0, P=4, R_s=1.405, R_r=1.395, L_ls=0.005839, L_lr=0.005839, L_m=0.1722)
 W_SYNC = 2 * math.pi * 50.0 / 2  # rad/s, mechanical synchronous speed of the 4-pole machine at 50 Hz

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from cosim.cosim_master import CosimError, run_scenario
-from cosim.results import read_results
-from cosim.scenario import ScenarioError, load_scenario
+from cemg.cosim.cosim_master import CosimError, run_scenario
+from cemg.cosim.results import read_results
+from cemg.cosim.scenario import ScenarioError, load_scenario
 
 # b (the motor) drives a (the gear pair); a steps first in Gauss-Seidel order
 GOOD = """
@@ -150,6 +150,6 @@ def test_jacobi_and_gauss_seidel_follow_their_definitions(tmp_path):
 def test_scenario_files_of_the_project_parse():
     from pathlib import Path
 
-    for path in sorted((Path(__file__).parent.parent / "cosim" / "scenarios").glob("*.toml")):
+    for path in sorted((Path(__file__).parent.parent / "study" / "scenarios").glob("*.toml")):
         sc = load_scenario(path)
         assert sc.duration_s > 0 and math.isclose(sc.step_s, 1e-5)

@@ -6,13 +6,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cosim.mesh_stiffness import (LOAD_PRESETS_NM, Crack, Gear, GearPair, StiffnessOptions, ToothModel,
+from cemg.stiffness import (LOAD_PRESETS_NM, Crack, Gear, GearPair, StiffnessOptions, ToothModel,
                                   compute_mesh_stiffness, default_n_points, iso6336_stiffness, literature_options,
                                   mesh_stiffness_at, pair_stiffness_along_path, stiffness_tables)
-from cosim.mesh_stiffness.model import contact_pitches_grid
-from cosim.mesh_stiffness.tables import REFERENCE_N_POINTS, RESOURCE_DIR, table_name
-from cosim.mesh_stiffness.tooth import sainsot_coefficients
-from cosim.stiffness_table import read_table, write_table
+from cemg.stiffness.model import contact_pitches_grid
+from cemg.stiffness.tables import REFERENCE_N_POINTS, RESOURCE_DIR, table_name
+from cemg.stiffness.tooth import sainsot_coefficients
+from cemg.stiffness.table_file import read_table, write_table
 
 E, NU, L = 2.068e11, 0.3, 0.016
 
@@ -387,8 +387,8 @@ def test_bad_load_is_rejected():
 
 def test_iso6336_stiffness_in_newton_per_metre_and_the_square_wave_uses_it():
     """c' b in N/m: N/(mm um) times the face width in mm is N/um = 1e6 N/m (it once came out 1e3 too small)."""
-    from cosim.mesh_stiffness import iso6336_stiffness
-    from cosim.square_wave_stiffness import square_wave_table
+    from cemg.stiffness import iso6336_stiffness
+    from cemg.stiffness.square_wave import square_wave_table
 
     iso = iso6336_stiffness()
     assert iso["c_prime_N_per_m"] == pytest.approx(iso["c_prime"] * 16.0 * 1e6, rel=1e-12)

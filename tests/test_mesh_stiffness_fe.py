@@ -4,9 +4,9 @@ import pytest
 
 pytest.importorskip("skfem")
 
-from cosim.mesh_stiffness import GearPair, ToothModel, Crack, pair_stiffness_along_path  # noqa: E402
-from cosim.mesh_stiffness import fe  # noqa: E402
-from cosim.mesh_stiffness.coupling import coupling_model, features, fe_coupling_samples  # noqa: E402
+from cemg.stiffness import GearPair, ToothModel, Crack, pair_stiffness_along_path  # noqa: E402
+from cemg.stiffness import fe  # noqa: E402
+from cemg.stiffness.coupling import coupling_model, features, fe_coupling_samples  # noqa: E402
 
 PAIR = GearPair()
 S = np.array([-0.0020, -0.0004, 0.0011])        # single-tooth contact zone: near its start, middle, end

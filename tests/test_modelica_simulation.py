@@ -18,11 +18,11 @@ rumoca integrates with its BDF solver (variable step, rtol 1e-8 to 1e-10); the F
 import numpy as np
 import pytest
 
-from cosim.stiffness_table import read_table, write_table
+from cemg.stiffness.table_file import read_table, write_table
 
 import modelica_tools as mt
-from cosim.cosim_master import run_scenario
-from cosim.scenario import parse_scenario
+from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.scenario import parse_scenario
 
 MOTOR_VARS = ["T_e", "i_as", "i_bs", "i_cs", "i_ar", "i_br", "i_cr", "theta_m", "P_in", "E_in", "E_cu", "E_mech",
               "W_mag"]

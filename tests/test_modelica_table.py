@@ -4,7 +4,7 @@ stiffness tables as the GearPair FMU does.
 
 rumoca cannot run Modelica external objects, so the reader is compiled here as a plain C library
 (-DCEMG_STANDALONE) and called with ctypes: K against the GearPair FMU's own K_mesh output along a run and against
-cosim.stiffness_table; the friction shares against the FMU's reduction; the header checks and the file lookup.
+cemg.stiffness.table_file; the friction shares against the FMU's reduction; the header checks and the file lookup.
 """
 import ctypes
 import shutil
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import modelica_tools as mt
-from cosim.cosim_master import run_scenario
-from cosim.scenario import parse_scenario
-from cosim.stiffness_table import read_table, write_table
+from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.scenario import parse_scenario
+from cemg.stiffness.table_file import read_table, write_table
 
 C_SOURCE = mt.PACKAGE_DIR / "Resources" / "C-Sources" / "cemg_stiffness_table.c"
 GEOMETRY = dict(Z_p=19, Z_g=48, module=0.0032, pressure_angle=20.0, face_width=0.016)
@@ -94,7 +94,7 @@ def test_reads_every_project_table_as_the_fmu_interpolates_it(reader):
         try:
             K, dK, a, b = reader.lookup(h, thetas)
             rK, rdK, ra, rb = mt.lookup(mt.reduce_rows(table), thetas)
-            # cosim.stiffness_table interpolates with np.interp: the same function, other rounding
+            # cemg.stiffness.table_file interpolates with np.interp: the same function, other rounding
             np.testing.assert_allclose(K, table.at(thetas), rtol=1e-9, atol=0, err_msg=path.name)
             np.testing.assert_allclose(K, rK, rtol=1e-12, atol=0, err_msg=path.name)
             np.testing.assert_allclose(dK, rdK, rtol=1e-9, atol=1e-9 * np.max(np.abs(rdK)), err_msg=path.name)
@@ -169,7 +169,7 @@ def test_finds_the_first_existing_candidate_and_the_project_tables(reader, tmp_p
     h, err = reader.load(f"{tmp_path / 'missing.txt'}; {path}")
     assert h, err
     reader.lib.cemg_table_free(h)
-    # a bare file name is found in the project's cosim/resources/stiffness (from the source file's location)
+    # a bare file name is found in the project's stiffness/resources (from the source file's location)
     h, err = reader.load(f"no_such_table.txt;{path.name}")
     assert h, err
     reader.lib.cemg_table_free(h)

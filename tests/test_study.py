@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.study import StudyConfig, run_study
-from analysis.study_report import FEATURES
+from cemg.study.study import StudyConfig, run_study
+from cemg.study.report import FEATURES
 
 
 @pytest.fixture(scope="module")

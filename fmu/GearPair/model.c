@@ -153,7 +153,7 @@ static const char *const STATE_NAMES[GP_N_STATES] = {
 /* ------------------------------------------------------------------ the stiffness table */
 
 /* The reader of the Modelica package (modelica/CEMG/Resources/C-Sources/cemg_stiffness_table.c, copied into
- * the FMU's sources/ by cosim/fmu_build.py), its core only: CemgTable holds, per row of the uniform
+ * the FMU's sources/ by fmu/builder.py), its core only: CemgTable holds, per row of the uniform
  * pinion-angle grid, the total mesh stiffness K and the friction shares a = sum k_i sgn(s_i)/sum k_i,
  * b = sum k_i sgn(s_i) s_i/sum k_i, n + 1 entries each (entry n repeats entry 0, so that the lookup needs no
  * index wrap); cemg_table_interp is the allocation-free lookup of the step loop. */
@@ -165,7 +165,7 @@ void model_free_resources(ModelInstance *m) {
     m->resource = NULL;
 }
 
-/* Reads and checks the stiffness_table parameter (cosim/stiffness_table.py documents the format): one or
+/* Reads and checks the stiffness_table parameter (stiffness/table_file.py documents the format): one or
  * more candidates separated by ';', the first that exists wins; each candidate is an absolute path, or a file
  * name inside the FMU's resources/, or a path relative to the working directory (tried in that order). The
  * caller has switched to the C locale. */

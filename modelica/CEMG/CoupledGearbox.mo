@@ -10,7 +10,7 @@ model CoupledGearbox
   annotation (
     experiment(StartTime=0, StopTime=5, Interval=1e-05),
     Documentation(info="<html>
-<p>The coupled electromechanical gearbox of the scenarios in <code>cosim/scenarios/</code>: the connections
+<p>The coupled electromechanical gearbox of the scenarios in <code>study/scenarios/</code>: the connections
 <code>mechanical.T_e = electrical.T_e</code> and <code>electrical.w_m = mechanical.w_m</code>, here as equations
 of one model, which the co-simulation master approximates with a fixed communication step (10 us,
 Gauss-Seidel, mechanical first). The component names are the scenario aliases, so that the results have the same

@@ -2,7 +2,7 @@ within CEMG;
 package MeshStiffness
   "Mesh stiffness sources of the GearPair: K(theta_p), dK/dtheta_p and the friction shares a, b of a mesh stiffness table"
   annotation (Documentation(info="<html>
-<p>A mesh stiffness table (format: <code>cosim/stiffness_table.py</code>) holds, on a uniform grid of the pinion angle
+<p>A mesh stiffness table (format: <code>stiffness/table_file.py</code>) holds, on a uniform grid of the pinion angle
 over one revolution, the total mesh stiffness <code>k_mesh</code> and, for each tooth-pair slot, the stiffness
 <code>k_i</code> and the contact position <code>s_i</code> on the line of action. As in the GearPair FMU, each row is
 reduced to the friction shares</p>

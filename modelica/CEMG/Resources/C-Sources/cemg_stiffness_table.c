@@ -1,9 +1,9 @@
 /*
  * CEMG mesh stiffness table reader: the one implementation, used by the Modelica package (external object
  * CEMG.MeshStiffness.ExternalTable) and by the GearPair FMU (fmu/GearPair/model.c includes this file;
- * cosim/fmu_build.py copies it into the FMU's sources/).
+ * fmu/builder.py copies it into the FMU's sources/).
  *
- * Reads a "CEMG mesh stiffness table v1" file (format: cosim/stiffness_table.py): the header keys and checks
+ * Reads a "CEMG mesh stiffness table v1" file (format: stiffness/table_file.py): the header keys and checks
  * (format line, geometry Z_p, Z_g, module, pressure angle and face width against the model's parameters, crack
  * level, n_points, n_pairs, material, uniform angle grid, non-negative stiffness), the per-row reduction of the
  * tooth pairs to the friction shares
@@ -12,7 +12,7 @@
  *
  * File name: one or more candidates separated by ';', the first that exists is used. Each candidate is an
  * absolute path, or a relative name looked for in the caller's directories (CemgTableEnv.dirs, in order):
- * - Modelica (cemg_table_load): the working directory, then the project's table folder cosim/resources/stiffness
+ * - Modelica (cemg_table_load): the working directory, then the project's table folder stiffness/resources
  *   (found from the location of this source file, when the package is used from the project's checkout);
  * - the FMU: its resources/ folder, then the working directory.
  *
@@ -375,7 +375,7 @@ static void cemg_project_dir(char *out, size_t nout) {
     if (!slash || (size_t)(slash - here) + 40 >= nout) return;
     memcpy(out, here, (size_t)(slash - here));
     out[slash - here] = '\0';
-    cemg_join(out + (slash - here), nout - (size_t)(slash - here), "/../../../../cosim/resources/stiffness", NULL, NULL);
+    cemg_join(out + (slash - here), nout - (size_t)(slash - here), "/../../../../stiffness/resources", NULL, NULL);
 }
 
 CEMG_API void cemg_table_free(CemgTable *T) { cemg_table_release(T, free); }

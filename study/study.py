@@ -3,15 +3,17 @@ current-based against vibration-based diagnosis.
 
     cemg study [--output-dir study_output] [--seeds 3] [--duration 4.0] [--workers 2] ...
 
-1. simulate the cases (loads "25 lb" and "50 lb" x crack 0, 20, 40, 60 %) from the scenario files
-   ``cosim/scenarios/crackNN_<load>.toml`` (``healthy_<load>.toml`` for 0 %), each run cached under
-   ``<output>/runs/`` by the SHA-256 of its scenario text and of its FMUs (a second call reuses it);
+1. simulate the cases (loads "25 lb" and "50 lb" x crack 0, 20, 40, 60 %), each a
+   :class:`cemg.study.case.Case` that makes its scenario (from ``default.toml``) and finds or makes its
+   stiffness table; each run cached under ``<output>/runs/`` by the SHA-256 of its scenario text and of its
+   FMUs (a second call reuses it); the crack label of every feature row is the FMU's own ``crack_level``
+   output (the level in the header of the table it read), checked against the case's;
 2. for every case, channel (vibration ``mechanical.y_p``, or ``mechanical.a_yp`` on request; stator
    current ``electrical.i_as``), SNR and seed: noise -> VMD (K = 5) -> TSA of every mode on the pinion
-   revolution -> LE, CD, condition indicators (:func:`analysis.pipeline.analyse_signal`), one file per
+   revolution -> LE, CD, condition indicators (:func:`cemg.analysis.pipeline.analyse_signal`), one file per
    task under ``<output>/features/`` (an interrupted study resumes where it stopped);
 3. tables (``features.csv``, ``summary.csv``, ``separation.csv``, ``classification.csv``), figures and
-   ``report.md`` (:mod:`analysis.study_report`).
+   ``report.md`` (:mod:`cemg.study.report`).
 
 Both cores are used: the simulations and the analysis tasks run in a process pool (``workers``).
 """
@@ -29,13 +31,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-SCENARIO_DIR = REPO_ROOT / "cosim" / "scenarios"
+from cemg.study.case import SCENARIO_DIR, Case
+
 LOADS = ("25lb", "50lb")
 CRACKS = (0, 20, 40, 60)
 SNRS_DB = (-10.0, 10.0)
 CHANNELS = {"vibration": "mechanical.y_p", "current": "electrical.i_as"}
 ANGLE_CHANNEL = "mechanical.theta_p"
+CRACK_CHANNEL = "mechanical.crack_level"   # the GearPair FMU's crack level (from its table's header), %
 
 
 @dataclass
@@ -63,43 +66,20 @@ class StudyConfig:
 
 
 def case_name(crack: int, load: str) -> str:
-    return f"crack{crack:02d}_{load}"
-
-
-def scenario_file(crack: int, load: str) -> Path:
-    for name in (case_name(crack, load), f"healthy_{load}" if crack == 0 else None):
-        if name and (SCENARIO_DIR / f"{name}.toml").is_file():
-            return SCENARIO_DIR / f"{name}.toml"
-    raise FileNotFoundError(f"no scenario file for crack {crack} % and load {load!r} in {SCENARIO_DIR} "
-                            f"(expected {case_name(crack, load)}.toml)")
+    return Case(crack_percent=crack, load=load).name
 
 
 def case_scenario_text(crack: int, load: str, cfg: StudyConfig) -> str:
-    """The scenario of one case: the shipped file with the study's overrides (duration, settle time,
-    the logged channels), written back as TOML so that the run records exactly what it simulated."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:
-        import tomli as tomllib
-    import tomli_w
-
-    doc = tomllib.loads(scenario_file(crack, load).read_text())
-    sim = doc.setdefault("simulation", {})
-    if cfg.duration_s is not None:
-        sim["duration_s"] = float(cfg.duration_s)
-    if cfg.settle_time_s is not None:
-        sim["settle_time_s"] = float(cfg.settle_time_s)
-    sim.pop("output", None)
-    logged = doc.setdefault("log", {}).setdefault("variables", [])
-    for q in [ANGLE_CHANNEL, *cfg.channels.values()]:
-        if q not in logged:
-            logged.append(q)
-    return tomli_w.dumps(doc)
+    """The scenario of one case (:meth:`cemg.study.case.Case.scenario_text`) with the study's overrides
+    (duration, settle time, the logged channels), so that the run records exactly what it simulated."""
+    return Case(crack_percent=crack, load=load).scenario_text(
+        duration_s=cfg.duration_s, settle_time_s=cfg.settle_time_s,
+        log=[ANGLE_CHANNEL, CRACK_CHANNEL, *cfg.channels.values()])
 
 
 def _fmu_hashes(text: str) -> dict:
-    from cosim.cosim_master import _sha256, resolve_fmu
-    from cosim.scenario import parse_scenario
+    from cemg.cosim.cosim_master import _sha256, resolve_fmu
+    from cemg.cosim.scenario import parse_scenario
 
     sc = parse_scenario(text, source="<study>", base_dir=SCENARIO_DIR)
     return {a: _sha256(resolve_fmu(sc, a)) for a in sc.fmus}
@@ -124,8 +104,8 @@ def noise_seed(seed: int, crack: int, load: str, channel: str, snr_db: float) ->
 
 
 def _simulate(text: str, name: str, out: str) -> str:
-    from cosim.cosim_master import run_scenario
-    from cosim.scenario import parse_scenario
+    from cemg.cosim.cosim_master import run_scenario
+    from cemg.cosim.scenario import parse_scenario
 
     run_scenario(parse_scenario(text, source=f"{name}.toml", base_dir=SCENARIO_DIR), output=out, progress=False)
     return out
@@ -133,15 +113,22 @@ def _simulate(text: str, name: str, out: str) -> str:
 
 def _analyse(run_path: str, channel: str, column: str, snr_db: float, seed: int, out: str, K: int,
              vmd_options, points_per_rev: int, case: dict) -> str:
-    from analysis.loader import load_results, sampling_rate
-    from analysis.pipeline import analyse_signal
+    from cemg.analysis.pipeline import analyse_signal
+    from cemg.analysis.sampling import sampling_rate
+    from cemg.cosim.results import read_results
+    from cemg.study.run_analysis import mesh_order_of
 
-    df, _ = load_results(run_path, columns=[column, ANGLE_CHANNEL])
+    df, meta = read_results(run_path, columns=[column, ANGLE_CHANNEL, CRACK_CHANNEL])
     fs = sampling_rate(df["time"].to_numpy())
+    crack_fmu = float(df[CRACK_CHANNEL].iloc[0])   # what the FMU simulated, not what the file name says
+    if abs(crack_fmu - case["crack_pct"]) > 1e-9:
+        raise ValueError(f"{run_path}: the GearPair FMU simulated a {crack_fmu:g} % crack (its table's header) "
+                         f"but the case is labelled {case['crack_pct']:g} %")
     nseed = noise_seed(seed, case["crack_pct"], case["load"], channel, snr_db)
     table = analyse_signal(df[column].to_numpy(), fs, df[ANGLE_CHANNEL].to_numpy(),
                            snr_db=snr_db if np.isfinite(snr_db) else None, seed=nseed,
-                           K=K, vmd_options=vmd_options, points_per_rev=points_per_rev, channel=channel)
+                           K=K, vmd_options=vmd_options, points_per_rev=points_per_rev, channel=channel,
+                           mesh_order=mesh_order_of(meta))
     table["snr_db"] = snr_db   # +inf: the noise-free baseline
     table["noise_seed"] = table["seed"]
     table["seed"] = int(seed)   # the study's seed index; the noise itself comes from noise_seed
@@ -184,7 +171,7 @@ def _run_pool(jobs: list, workers: int, desc: str, progress: bool) -> None:
 
 def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     """Run (or resume) a study; returns the paths of what it wrote and the tables."""
-    from cosim.fmu_build import ensure_fmu
+    from cemg.fmu.builder import ensure_fmu
 
     cfg = cfg or StudyConfig()
     for k, v in overrides.items():
@@ -238,7 +225,7 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     features = features.reset_index(drop=True)
     features.to_csv(out / "features.csv", index=False)
 
-    from analysis import study_report
+    from cemg.study import report as study_report
 
     written = study_report.write_all(features, runs, cfg, out)
     timings["report_s"] = time.perf_counter() - t0
@@ -246,14 +233,11 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
 
 
 def _complete(path: Path) -> bool:
-    if not path.is_file():
-        return False
-    try:
-        import pyarrow.parquet as pq
+    from cemg.cosim.results import read_metadata
 
-        meta = json.loads(pq.read_schema(path).metadata[b"cemg"])
-        return meta.get("status") == "complete"
-    except Exception:
+    try:
+        return read_metadata(path).get("status") == "complete"
+    except (OSError, ValueError):
         return False
 
 

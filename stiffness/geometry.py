@@ -14,7 +14,7 @@ loaded flank on the +x side. ``h(y)`` is the half thickness of the chordal secti
 
 Contact kinematics (pinion driving): the line of action is tangent to both base circles; ``s`` is the
 signed distance of the contact point from the pitch point, positive towards the gear's base-circle tangent
-point (the recess), as in ``cosim/stiffness_table.py``.
+point (the recess), as in ``stiffness/table_file.py``.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tables, figures and the Markdown report of a study (:mod:`analysis.study`).
+"""Tables, figures and the Markdown report of a study (:mod:`cemg.study.study`).
 
 Tables (CSV, one row per group, tidy):
 
@@ -128,10 +128,10 @@ def fig_feature_bars(summary: pd.DataFrame, feature: str, channel: str, path: Pa
 
 def fig_stiffness(runs: dict, path: Path) -> Path | None:
     """Mesh stiffness against pinion angle for the crack levels of the study, single- and double-contact
-    zones shaded (seed paper Fig. 3; :func:`cosim.mesh_stiffness.plot_stiffness`), from the tables the
+    zones shaded (seed paper Fig. 3; :func:`cemg.stiffness.plot_stiffness`), from the tables the
     runs used."""
-    from cosim.mesh_stiffness import plot_stiffness
-    from cosim.stiffness_table import read_table
+    from cemg.stiffness import plot_stiffness
+    from cemg.stiffness.table_file import read_table
 
     load = sorted({l for _, l in runs})[0]
     tables = [read_table(t) for t in (_table_of_run(r) for (c, l), r in sorted(runs.items()) if l == load) if t]
@@ -141,32 +141,30 @@ def fig_stiffness(runs: dict, path: Path) -> Path | None:
 
 
 def _table_of_run(run: Path):
-    import json
+    """The stiffness table a run's GearPair FMU read (the one resolver, :func:`cemg.stiffness.table_file.resolve_table`)."""
+    from cemg.cosim.results import read_metadata
+    from cemg.stiffness.table_file import TableNotFoundError, resolve_table
 
-    import pyarrow.parquet as pq
-
-    from cosim.fmu_build import REPO_ROOT
-
-    meta = json.loads(pq.read_schema(run).metadata[b"cemg"])
-    for spec in meta["fmus"].values():
-        names = spec["parameters"].get("stiffness_table")
-        for name in (names or "").split(";"):  # the FMU takes the first file of the list that exists
-            for cand in (Path(name), REPO_ROOT / "cosim" / "resources" / "stiffness" / name):
-                if name and cand.is_file():
-                    return cand
+    for spec in read_metadata(run)["fmus"].values():
+        name = spec["parameters"].get("stiffness_table")
+        if name:
+            try:
+                return resolve_table(name)
+            except TableNotFoundError:
+                return None
     return None
 
 
 def fig_responses(runs: dict, channels: dict, path: Path, span_s: float = 0.1) -> Path:
     """First ``span_s`` of the logged vibration and current for each crack level (seed paper Fig. 4)."""
-    from analysis.loader import load_results
+    from cemg.cosim.results import read_results
 
     plt = _plt()
     load = sorted({l for _, l in runs})[0]
     cases = sorted((c, r) for (c, l), r in runs.items() if l == load)
     fig, axes = plt.subplots(len(channels), 1, figsize=(9, 2.6 * len(channels)), squeeze=False)
     for (crack, run) in cases:
-        df, _ = load_results(run, columns=list(channels.values()))
+        df, _ = read_results(run, columns=list(channels.values()))
         t = df["time"].to_numpy()
         keep = t < t[0] + span_s
         for i, (name, col) in enumerate(channels.items()):
@@ -181,22 +179,24 @@ def fig_responses(runs: dict, channels: dict, path: Path, span_s: float = 0.1) -
 
 
 def decompose_examples(runs: dict, channels: dict, cfg, snr_db: float, seed: int = 0) -> dict:
-    """The chain (:func:`analysis.pipeline.analyse_signal`) on the healthy and the most cracked case of
+    """The chain (:func:`cemg.analysis.pipeline.analyse_signal`) on the healthy and the most cracked case of
     the first load, keeping the VMD modes and their TSA for the figures; ``snr_db = inf``: no noise."""
-    from analysis.loader import load_results, sampling_rate
-    from analysis.pipeline import analyse_signal
+    from cemg.analysis.sampling import sampling_rate
+    from cemg.analysis.pipeline import analyse_signal
+    from cemg.cosim.results import read_results
+    from cemg.study.run_analysis import mesh_order_of
 
     load = sorted({l for _, l in runs})[0]
     cracks = sorted(c for c, l in runs if l == load)
     out = {}
     for name, col in channels.items():
         for crack in sorted({cracks[0], cracks[-1]}):
-            df, _ = load_results(runs[(crack, load)], columns=[col, "mechanical.theta_p"])
+            df, meta = read_results(runs[(crack, load)], columns=[col, "mechanical.theta_p"])
             table, dec = analyse_signal(df[col].to_numpy(), sampling_rate(df["time"].to_numpy()),
                                         df["mechanical.theta_p"].to_numpy(),
                                         snr_db=snr_db if np.isfinite(snr_db) else None, seed=seed, K=cfg.K,
                                         vmd_options=cfg.vmd_options, points_per_rev=cfg.points_per_rev,
-                                        channel=name, return_decomposition=True)
+                                        channel=name, mesh_order=mesh_order_of(meta), return_decomposition=True)
             out[(name, crack)] = dict(dec, f=dec["centre_freqs_hz"], load=load, table=table)
     return out
 
@@ -245,15 +245,16 @@ def fig_tsa(ex: dict, channel: str, path: Path) -> Path:
 def fig_envelope(runs: dict, channels: dict, path: Path) -> Path:
     """Envelope spectra (Hilbert) of the noise-free channels, healthy against the most cracked case,
     with the pinion shaft harmonics marked."""
-    from analysis.envelope import envelope_spectrum
-    from analysis.loader import load_results, sampling_rate
+    from cemg.analysis.envelope import envelope_spectrum
+    from cemg.analysis.sampling import sampling_rate
+    from cemg.cosim.results import read_results
 
     plt = _plt()
     load = sorted({l for _, l in runs})[0]
     cracks = sorted(c for c, l in runs if l == load)
     fig, axes = plt.subplots(len(channels), 1, figsize=(9, 2.8 * len(channels)), squeeze=False)
     for crack in sorted({cracks[0], cracks[-1]}):
-        df, _ = load_results(runs[(crack, load)], columns=[*channels.values(), "mechanical.w_p"])
+        df, _ = read_results(runs[(crack, load)], columns=[*channels.values(), "mechanical.w_p"])
         fs = sampling_rate(df["time"].to_numpy())
         f_p = df["mechanical.w_p"].mean() / (2 * np.pi)
         for i, (name, col) in enumerate(channels.items()):

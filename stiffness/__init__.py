@@ -2,7 +2,7 @@
 
 Public API::
 
-    from cosim.mesh_stiffness import (Gear, GearPair, StiffnessOptions, compute_mesh_stiffness, mesh_stiffness_at,
+    from cemg.stiffness import (Gear, GearPair, StiffnessOptions, compute_mesh_stiffness, mesh_stiffness_at,
                                       stiffness_tables, write_stiffness_tables, write_reference_tables,
                                       plot_stiffness, iso6336_stiffness, pair_stiffness_along_path)
 
@@ -11,7 +11,7 @@ Public API::
 * ``hertz.py``      linear (Yang & Sun) and load-dependent (Palmgren) Hertzian stiffness
 * ``coupling.py``   tooth coupling through the gear body (improvement 3), FE-derived coefficients
 * ``model.py``      assembly over one pinion revolution (seed eq. (28)), options, load
-* ``tables.py``     table files (``cosim/stiffness_table.py`` format), reference tables, figure
+* ``tables.py``     table files (``stiffness/table_file.py`` format), reference tables, figure
 * ``fe.py``         plane-stress finite-element cross-check (scikit-fem)
 * ``iso6336.py``    ISO 6336-1 method B c' and c_gamma
 """

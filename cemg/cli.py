@@ -1,7 +1,7 @@
 """The ``cemg`` console command.
 
     cemg run                 build the FMUs, run the default co-simulation and its analysis
-    cemg build [NAME ...]    (re)build the FMUs into fmu/build/
+    cemg build [NAME ...] [-o DIR]   (re)build the FMUs into the per-user cache (and copy them to DIR)
     cemg simulate SCENARIO   run one scenario file
     cemg stiffness           write the mesh stiffness tables (and the stiffness figure)
     cemg study               the reference study: 8 cases x 2 SNR x 2 channels x seeds
@@ -11,39 +11,41 @@ from __future__ import annotations
 import argparse
 import sys
 
+from cemg.fmu.builder import MODELS
+
 
 def _build(args) -> int:
-    from cosim import fmu_build
+    from cemg.fmu import builder as fmu_build
 
     names = args.names or list(fmu_build.MODELS)
     for name in names:
-        path = fmu_build.build_fmu(name)
+        path = fmu_build.build_fmu(name, output_dir=args.output_dir)
         print(f"built {path}")
     return 0
 
 
 def _simulate(args) -> int:
-    from cosim.cosim_master import main as master_main
+    from cemg.cosim.cosim_master import main as master_main
 
     argv = [args.scenario] + (["-o", args.output] if args.output else []) + (["--no-progress"] if args.no_progress else [])
     return master_main(argv)
 
 
 def _run(args) -> int:
-    from cosim.default_job import run_default_job
+    from cemg.study.default_job import run_default_job
 
     run_default_job(output_dir=args.output_dir, progress=not args.no_progress)
     return 0
 
 
 def _stiffness(argv) -> int:
-    from cosim.mesh_stiffness.__main__ import main as stiffness_main
+    from cemg.stiffness.__main__ import main as stiffness_main
 
     return stiffness_main(argv)
 
 
 def _study(argv) -> int:
-    from analysis.study import main as study_main
+    from cemg.study.study import main as study_main
 
     return study_main(argv)
 
@@ -62,8 +64,9 @@ def main(argv=None) -> int:
     s.add_argument("--output-dir", default="results", help="folder for the results, figures and tables (default: results)")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=_run)
-    s = sub.add_parser("build", help="(re)build the FMUs into fmu/build/")
-    s.add_argument("names", nargs="*", help="FMU names (default: all)")
+    s = sub.add_parser("build", help="(re)build the FMUs into the per-user cache")
+    s.add_argument("names", nargs="*", help=f"FMU names (default: all of {', '.join(MODELS)})")
+    s.add_argument("-o", "--output-dir", help="also copy the archives to this folder as <Name>.fmu")
     s.set_defaults(func=_build)
     s = sub.add_parser("simulate", help="run one scenario file (TOML)")
     s.add_argument("scenario")
@@ -73,12 +76,17 @@ def main(argv=None) -> int:
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
     sub.add_parser("study", help="the reference study (see cemg study --help)")
     args = p.parse_args(argv)
-    from cosim.fmu_build import FMUBuildError
-    from cosim.scenario import ScenarioError
+    from cemg.fmu.builder import FMUBuildError
+    from cemg.cosim.scenario import ScenarioError
+    from cemg.study.case import CaseError
 
+    if getattr(args, "names", None):
+        unknown = [n for n in args.names if n not in MODELS]
+        if unknown:
+            p.error(f"unknown FMU(s) {unknown}; the project's FMUs: {', '.join(MODELS)}")
     try:
         return args.func(args)
-    except (ScenarioError, FMUBuildError) as exc:
+    except (ScenarioError, FMUBuildError, CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

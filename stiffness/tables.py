@@ -1,4 +1,4 @@
-"""Reference mesh stiffness tables (``cosim/stiffness_table.py`` format) and the seed Fig. 3 style figure."""
+"""Reference mesh stiffness tables (:mod:`cemg.stiffness.table_file` format) and the seed Fig. 3 style figure."""
 from __future__ import annotations
 
 import math
@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.stiffness_table import StiffnessTable, write_table
+from cemg.stiffness.table_file import StiffnessTable, write_table
 
 from .geometry import GearPair
 from .model import LOAD_PRESETS_NM, StiffnessOptions, compute_mesh_stiffness, default_n_points
 
-RESOURCE_DIR = Path(__file__).resolve().parent.parent / "resources" / "stiffness"
+from cemg.stiffness.table_file import REFERENCE_DIR as RESOURCE_DIR  # noqa: E402  (the shipped tables)
 REFERENCE_LEVELS = (0.0, 20.0, 40.0, 60.0)
 #: points per revolution of the reference tables: 200 per tooth period (a multiple of Z_p = 19, so that every
 #: tooth sees the same grid and a healthy table is tooth-periodic also as the FMU interpolates it)

@@ -1,8 +1,8 @@
-"""python -m cosim.mesh_stiffness: write mesh stiffness tables (and the figure).
+"""cemg stiffness (= python -m cemg.stiffness): write mesh stiffness tables (and the figure).
 
-    python -m cosim.mesh_stiffness --reference            # the 8 reference tables into cosim/resources/stiffness
-    python -m cosim.mesh_stiffness --levels 0 35 --gear-torque 4.0 --out /tmp/tables --figure /tmp/tvms.png
-    python -m cosim.mesh_stiffness --coupling             # recompute the FE coupling coefficients
+    cemg stiffness --reference            # the 8 reference tables into the package (stiffness/resources/)
+    cemg stiffness --levels 0 35 --gear-torque 4.0 --out /tmp/tables --figure /tmp/tvms.png
+    cemg stiffness --coupling             # recompute the FE coupling coefficients
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from .tables import (REFERENCE_LEVELS, RESOURCE_DIR, plot_stiffness, stiffness_t
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim.mesh_stiffness", description=__doc__,
+    ap = argparse.ArgumentParser(prog="cemg stiffness", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reference", action="store_true", help="write the reference tables (25 lb and 50 lb)")
     ap.add_argument("--coupling", action="store_true", help="recompute the FE tooth-coupling coefficients")
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     load.add_argument("--mesh-force", type=float, help="mesh force along the line of action, N")
     load.add_argument("--preset", choices=sorted(LOAD_PRESETS_NM), help="reference-study load preset")
     ap.add_argument("--tag", default="", help="suffix of the file names (e.g. 50lb)")
-    ap.add_argument("--out", default=str(RESOURCE_DIR), help="output folder")
+    ap.add_argument("--out", default=None, help="output folder (default: the package's stiffness/resources/ with --reference, else the current folder)")
     ap.add_argument("--figure", help="also write the stiffness figure (PNG) to this path")
     for name in ("root_segment", "real_profile", "coupling_term", "fillet_foundation"):
         ap.add_argument(f"--no-{name.replace('_', '-')}", action="store_true", help=f"switch off {name}")
@@ -42,7 +42,7 @@ def main(argv=None) -> int:
         pair = GearPair()
         print(write_resource([pair.pinion, pair.gear]))
     if a.reference:
-        for p in write_reference_tables(a.out, *([a.points] if a.points else [])):
+        for p in write_reference_tables(a.out or RESOURCE_DIR, *([a.points] if a.points else [])):
             print(p)
     if not a.reference and not a.coupling or a.figure:
         opts = StiffnessOptions(root_segment=not a.no_root_segment, real_profile=not a.no_real_profile,
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
         kw = dict(options=opts, n_points=a.points, mesh_force=a.mesh_force, gear_torque=gt,
                   pinion_torque=a.pinion_torque)
         if not a.reference and not a.coupling:
-            for p in write_stiffness_tables(a.out, a.levels, a.tag, **kw):
+            for p in write_stiffness_tables(a.out or ".", a.levels, a.tag, **kw):
                 print(p)
         if a.figure:
             print(plot_stiffness(stiffness_tables(a.levels, **kw), a.figure))

@@ -43,6 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
+#: the reference tables shipped with the package (and inside the GearPair FMU's resources/)
+REFERENCE_DIR = Path(__file__).resolve().parent / "resources"
 FORMAT_LINE = "# CEMG mesh stiffness table v1"
 GEOMETRY_KEYS = ("Z_p", "Z_g", "module_m", "pressure_angle_deg", "face_width_m", "E_Pa", "nu")
 REQUIRED_KEYS = GEOMETRY_KEYS + ("crack_level_percent", "n_points", "n_pairs")
@@ -82,6 +84,31 @@ class StiffnessTable:
         x = np.append(self.theta_p, period)
         y = np.append(self.k_mesh, self.k_mesh[0])
         return np.interp(np.mod(theta_p, period), x, y)
+
+
+class TableNotFoundError(FileNotFoundError):
+    """No candidate of a ``stiffness_table`` specification exists; the message lists every path searched."""
+
+
+def resolve_table(spec: str | Path, search_dirs=None) -> Path:
+    """The file a ``stiffness_table`` specification names, as the GearPair FMU resolves it: the first
+    candidate of the ``;``-separated list that exists; an absolute candidate as it is, a relative one in
+    each of ``search_dirs`` in turn (default: the shipped reference tables, i.e. the FMU's ``resources/``,
+    then the working directory). The one resolver of the project's Python side.
+
+    Raises :class:`TableNotFoundError` naming every path it tried.
+    """
+    dirs = [REFERENCE_DIR, Path.cwd()] if search_dirs is None else [Path(d) for d in search_dirs]
+    tried = []
+    for cand in (c.strip() for c in str(spec).split(";")):
+        if not cand:
+            continue
+        paths = [Path(cand)] if Path(cand).is_absolute() else [d / cand for d in dirs]
+        for p in paths:
+            if p.is_file():
+                return p
+            tried.append(str(p))
+    raise TableNotFoundError(f"stiffness table {str(spec)!r} not found; searched: {', '.join(tried) or '(no candidate)'}")
 
 
 def write_table(path: str | Path, table: StiffnessTable) -> Path:

@@ -1,10 +1,10 @@
 """The default job (``cemg run``): build the FMUs, run the default co-simulation, write its results
 file and a figure of its first 0.2 s, analyse the vibration and the stator current
-(:func:`analysis.quicklook.analyse_run`: noise at +10 dB -> VMD -> TSA -> LE, CD, indicators, and
+(:func:`cemg.study.run_analysis.analyse_run`: noise at +10 dB -> VMD -> TSA -> LE, CD, indicators, and
 figures), and say where everything is.
 
-The default scenario (``cosim/scenarios/default.toml``) is the healthy pinion at the "25 lb" load
-(2.825 N.m on the gear shaft), 1 s of settling and 4 s logged at 100 kHz (10 us communication step,
+The default case (:class:`cemg.study.case.Case` with its defaults, in ``study/scenarios/default.toml``) is the
+healthy pinion at the "25 lb" load (25 lbf.in = 2.8246 N.m on the gear shaft), 1 s of settling and 4 s logged at 100 kHz (10 us communication step,
 Gauss-Seidel, mechanical FMU first).
 """
 from __future__ import annotations
@@ -14,11 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import fmu_build
-from cosim.cosim_master import run_scenario
-from cosim.figures import plot_first_window
+from cemg.fmu import builder as fmu_build
+from cemg.cosim.cosim_master import run_scenario
+from cemg.study.case import Case
+from cemg.study.figures import plot_first_window
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parent / "scenarios" / "default.toml"
+DEFAULT_CASE = Case()   # healthy, "25 lb", in the shipped default.toml
 
 
 def run_default_job(output_dir: str | Path = "results", progress: bool = True, analyse: bool = True) -> dict:
@@ -30,7 +31,7 @@ def run_default_job(output_dir: str | Path = "results", progress: bool = True, a
     for name in fmu_build.MODELS:
         fmu_build.ensure_fmu(name)
     t0 = time.perf_counter()
-    df = run_scenario(DEFAULT_SCENARIO, output=out / "default.parquet", progress=progress)
+    df = run_scenario(DEFAULT_CASE.scenario(), output=out / "default.parquet", progress=progress)
     wall = time.perf_counter() - t0
     results = Path(df.attrs["results_path"])
     figure = plot_first_window(df, out / "default_first_0.2s.png", 0.2,
@@ -40,7 +41,7 @@ def run_default_job(output_dir: str | Path = "results", progress: bool = True, a
     f_p = w.mean() / (2 * np.pi)
     q = max(1, w.size // 4)
     drift = (w[-q:].mean() - w[:q].mean()) / w.mean()
-    z_p = meta["fmus"]["mechanical"]["parameters"].get("Z_p", 19)
+    z_p = meta["fmus"]["mechanical"]["parameter_values"]["Z_p"]
     print(f"default co-simulation: {meta['duration_s']:g} s logged after {meta['settle_time_s']:g} s settling, "
           f"{len(df)} rows, {wall:.1f} s wall")
     print(f"  pinion {f_p:.4f} Hz, mesh {z_p * f_p:.2f} Hz, mean T_e {df['electrical.T_e'].mean():.4f} N.m, "
@@ -49,7 +50,7 @@ def run_default_job(output_dir: str | Path = "results", progress: bool = True, a
     print(f"  figure:  {figure}")
     written = {"results": results, "figure": figure}
     if analyse:
-        from analysis.quicklook import analyse_run
+        from cemg.study.run_analysis import analyse_run
 
         t0 = time.perf_counter()
         written["analysis"] = analyse_run(results, out / "analysis", snr_db=10.0, seed=0)

@@ -182,7 +182,7 @@ class MeshStiffness:
             "Z_p": p.Z, "Z_g": g.Z, "module_m": p.module, "pressure_angle_deg": p.pressure_angle_deg,
             "face_width_m": p.face_width, "E_Pa": p.E, "nu": p.nu,
             "crack_level_percent": self.crack_level_percent,
-            "model": "IAM-TVMS potential energy (cosim.mesh_stiffness)",
+            "model": "IAM-TVMS potential energy (cemg.stiffness)",
             "addendum_coeff": p.addendum_coeff, "dedendum_coeff": p.dedendum_coeff,
             "rack_tip_radius_coeff": p.rack_tip_radius_coeff,
             "profile_shift_p": p.profile_shift, "profile_shift_g": g.profile_shift,
@@ -210,7 +210,7 @@ class MeshStiffness:
         return h
 
     def to_table(self):
-        from cosim.stiffness_table import StiffnessTable
+        from cemg.stiffness.table_file import StiffnessTable
         return StiffnessTable(theta_p=self.theta_p.copy(), k_mesh=self.k_mesh.copy(), k_pairs=self.k_pairs.copy(),
                               s_pairs=self.s_pairs.copy(), header=self.header())
 

@@ -15,7 +15,7 @@ least squares to 8 x 8 FE samples over the flanks of a tooth and its neighbour o
 ('+' neighbour). By reciprocity the '-' neighbour gives c^-(a, b) = c^+(b, a). For the pinion (driving) the
 leading tooth is the '+' neighbour of the trailing one, for the driven gear it is the '-' neighbour
 (``model.py`` uses this). Coefficients of the default pair ship in
-``cosim/resources/stiffness/coupling_coefficients.txt``; other geometries are computed on first use
+``stiffness/resources/coupling_coefficients.txt``; other geometries are computed on first use
 (a few seconds) and kept for the process.
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numpy as np
 
 from .geometry import Gear
 
-RESOURCE = Path(__file__).resolve().parent.parent / "resources" / "stiffness" / "coupling_coefficients.txt"
+RESOURCE = Path(__file__).resolve().parent / "resources" / "coupling_coefficients.txt"
 FE_SETTINGS = {"n_side": None, "n_pos": 8, "refine": 1.0}
 
 
@@ -109,9 +109,9 @@ def write_resource(gears, path: Path = RESOURCE) -> Path:
     """compute (FE) and write the coupling coefficients of ``gears``."""
     lines = ["# Tooth-coupling coefficients B (row-major 3x3, dimensionless) and relative rms of the fit,",
              "# c_12 = g_A^T B g_B / (E L), g = [cos(a1) u_f/m, cos(a1), sin(a1)]; A = tooth 0, B = its neighbour",
-             "# on the loaded-flank side. Plane-stress FE (cosim/mesh_stiffness/fe.py), settings "
+             "# on the loaded-flank side. Plane-stress FE (stiffness/fe.py), settings "
              + ", ".join(f"{k}={v}" for k, v in FE_SETTINGS.items()) + ".",
-             "# Regenerate: python -m cosim.mesh_stiffness --coupling"]
+             "# Regenerate: python -m cemg.stiffness --coupling"]
     for g in gears:
         r, C = fe_coupling_samples(g, FE_SETTINGS["n_pos"], FE_SETTINGS["n_side"], FE_SETTINGS["refine"])
         B, rms = fit_coupling(g, r, C)

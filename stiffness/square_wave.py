@@ -5,7 +5,7 @@ Eur. J. Mech. A/Solids 28 (2009) 461-468, Fig. 1; Mohammed, Rantatalo & Aidanpaa
 the stiffness takes one value while one tooth pair carries the load and another while two pairs do,
 switching where a pair enters at the start of the path of contact and where a pair leaves at its
 end. It stands in for the improved analytical model (IAM-TVMS, DESIGN.md 4) until its tables
-``tvms_crackNN.txt`` are in ``cosim/resources/stiffness/``; the scenario files name both
+``tvms_crackNN.txt`` are in ``stiffness/resources/``; the scenario files name both
 (``"tvms_crack20.txt;square_crack20.txt"``) and the GearPair FMU takes the first that exists, so the
 switch needs no edit.
 
@@ -35,7 +35,7 @@ tooth 0 is in by ``1 - 0.5 q/100``. This is **not** a crack model (that is the I
 makes tooth 0 softer so that the crack scenarios exercise the chain (once-per-revolution modulation)
 before the real tables exist.
 
-    python -m cosim.square_wave_stiffness            # writes cosim/resources/stiffness/square_crack{00,20,40,60}.txt
+    python -m cemg.stiffness.square_wave            # writes stiffness/resources/square_crack{00,20,40,60}.txt
 """
 from __future__ import annotations
 
@@ -50,16 +50,16 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim.mesh_stiffness import GearPair, iso6336_stiffness
-from cosim.stiffness_table import StiffnessTable, write_table
+from cemg.stiffness import GearPair, iso6336_stiffness
+from cemg.stiffness.table_file import StiffnessTable, write_table
 
-STIFFNESS_DIR = Path(__file__).resolve().parent / "resources" / "stiffness"
+STIFFNESS_DIR = Path(__file__).resolve().parent / "resources"
 CRACK_LEVELS = (0, 20, 40, 60)
 
 
 def iso_stiffness(pair: GearPair) -> tuple[float, float]:
     """ISO 6336-1 single stiffness c' b and mesh stiffness c_gamma_alpha b (N/m) of the pair
-    (:func:`cosim.mesh_stiffness.iso6336_stiffness`)."""
+    (:func:`cemg.stiffness.iso6336_stiffness`)."""
     iso = iso6336_stiffness(pair)
     return iso["c_prime_N_per_m"], iso["c_gamma_N_per_m"]
 
@@ -68,7 +68,7 @@ def square_wave_table(crack_level_percent: float = 0.0, pair: GearPair | None = 
                       n_points: int = 3800, k_single: float | None = None,
                       k_double: float | None = None) -> StiffnessTable:
     """The square-wave table over one pinion revolution (see the module docstring); ``pair``: the
-    geometry (:class:`cosim.mesh_stiffness.GearPair`, default the pair of DESIGN.md 3.2)."""
+    geometry (:class:`cemg.stiffness.GearPair`, default the pair of DESIGN.md 3.2)."""
     pair = pair or GearPair()
     pin = pair.pinion
     if not 0.0 <= crack_level_percent <= 100.0:
@@ -113,7 +113,7 @@ def square_wave_table(crack_level_percent: float = 0.0, pair: GearPair | None = 
         "model": "square-wave (piecewise-constant single/double contact), ISO 6336-1 c' and c_gamma_alpha",
         "k_single_N_per_m": k_s, "k_double_N_per_m": k_d, "contact_ratio": eps,
         "crack_model": "placeholder: pairs of pinion tooth 0 scaled by 1 - 0.5*crack/100 (not a crack model)",
-        "source": "cosim/square_wave_stiffness.py",
+        "source": "stiffness/square_wave.py",
     }
     return StiffnessTable(theta_p=theta, k_mesh=k_pairs.sum(axis=1), k_pairs=k_pairs, s_pairs=s_pairs,
                           header=header)

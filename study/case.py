@@ -1,0 +1,211 @@
+"""A ``Case``: the physical knobs of one operating point, and the scenario and stiffness table it produces.
+
+The data flow starts here (``docs/architecture.md``): a case -> its mesh stiffness table (a shipped
+reference table when one matches, else generated on demand into the per-user cache) and its scenario
+(a shipped template with the case's values put in) -> the FMUs -> results whose metadata carries the
+case's labels (the scenario's ``[labels]`` table, which the master copies unchanged).
+
+Knobs (units in the names):
+
+* ``crack_percent``: root crack level of pinion tooth 0, % (0 = healthy);
+* ``crack_start``: where the crack starts; ``"base_circle"``, the crack model of Tian (2004) and
+  Chen & Shao (2011) that the stiffness model implements;
+* ``load``: a load preset of the reference study (``"25lb"``, ``"50lb"``: brake torques of 25 and 50
+  lbf.in on the gear shaft), or ``gear_torque_Nm`` given directly (then ``load`` is None);
+* ``V_ll_V``, ``f_s_Hz``: supply line-to-line RMS voltage and frequency (None: the template's);
+* ``template``: the scenario the case is put into (a shipped scenario name or a path).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from cemg.cosim.scenario import ScenarioError, parse_scenario
+from cemg.fmu.builder import cache_dir
+from cemg.stiffness.model import LOAD_PRESETS_NM
+from cemg.stiffness.table_file import REFERENCE_DIR, resolve_table
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+CRACK_STARTS = ("base_circle",)
+GEAR_ALIAS, MOTOR_ALIAS = "mechanical", "electrical"
+
+# Initial speed guess (only shortens the settling; the settle time absorbs the rest): slip of the default
+# 5 hp machine against the gear-shaft torque, a straight line through the equivalent-circuit slips of the two
+# reference loads (0.235 % at 2.825 N.m, 0.403 % at 5.649 N.m; the offset is the rotor's viscous loss).
+_SLIP_AT_ZERO, _SLIP_PER_NM = 0.067e-2, 0.0595e-2
+
+
+class CaseError(ValueError):
+    """A case with a value out of range, or whose table cannot be found or made; the message names the case."""
+
+
+def shipped_scenario(name_or_path: str | Path) -> Path:
+    """A shipped scenario by name (``"default"``, ``"crack40_50lb"``) or a path to a scenario file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.parent != Path("."):
+        if not p.is_file():
+            raise CaseError(f"scenario file {p} does not exist")
+        return p
+    path = SCENARIO_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        names = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
+        raise CaseError(f"no shipped scenario {str(name_or_path)!r}; shipped: {names}, or give a path to a .toml file")
+    return path
+
+
+@dataclass(frozen=True)
+class Case:
+    crack_percent: float = 0.0
+    load: str | None = "25lb"
+    gear_torque_Nm: float | None = None
+    crack_start: str = "base_circle"
+    V_ll_V: float | None = None
+    f_s_Hz: float | None = None
+    template: str = "default"
+
+    def __post_init__(self):
+        if isinstance(self.crack_percent, bool) or not isinstance(self.crack_percent, (int, float)) \
+                or not 0.0 <= self.crack_percent <= 100.0:
+            raise CaseError(f"case: crack_percent = {self.crack_percent!r} must be a number in [0, 100] %")
+        if self.crack_start not in CRACK_STARTS:
+            raise CaseError(f"case: crack_start = {self.crack_start!r}; allowed: {list(CRACK_STARTS)}")
+        if (self.load is None) == (self.gear_torque_Nm is None):
+            raise CaseError(f"case: give either load (one of {sorted(LOAD_PRESETS_NM)}) or gear_torque_Nm, "
+                            f"not {'both' if self.load is not None else 'neither'}")
+        if self.load is not None and self.load not in LOAD_PRESETS_NM:
+            raise CaseError(f"case: load = {self.load!r}; allowed presets: {sorted(LOAD_PRESETS_NM)} "
+                            "(or give gear_torque_Nm)")
+        if self.gear_torque_Nm is not None and not (isinstance(self.gear_torque_Nm, (int, float))
+                                                    and 0.0 < self.gear_torque_Nm < 1e4):
+            raise CaseError(f"case: gear_torque_Nm = {self.gear_torque_Nm!r} must be a number in (0, 1e4) N.m")
+        for name in ("V_ll_V", "f_s_Hz"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise CaseError(f"case: {name} = {v!r} must be a positive number")
+
+    @property
+    def torque_Nm(self) -> float:
+        """Brake torque on the gear shaft, N.m."""
+        return LOAD_PRESETS_NM[self.load] if self.load is not None else float(self.gear_torque_Nm)
+
+    @property
+    def name(self) -> str:
+        crack = f"{self.crack_percent:g}".replace(".", "p")
+        load = self.load if self.load is not None else f"{self.torque_Nm:g}Nm".replace(".", "p")
+        return f"crack{crack.zfill(2)}_{load}"
+
+    def labels(self) -> dict:
+        """What the results of this case are labelled with (the scenario's ``[labels]``)."""
+        d = {k: v for k, v in asdict(self).items() if v is not None}
+        d.update(case=self.name, gear_torque_Nm=self.torque_Nm)
+        return d
+
+    # ---- the stiffness table ----
+    def _reference_table(self) -> Path | None:
+        """The shipped reference table of this case, if there is one (same crack level and load)."""
+        if self.crack_start != "base_circle" or self.load is None:
+            return None
+        level = f"{self.crack_percent:g}"
+        if "." in level:
+            return None
+        path = REFERENCE_DIR / f"tvms_crack{level.zfill(2)}{'' if self.load == '25lb' else '_' + self.load}.txt"
+        return path if path.is_file() else None
+
+    def stiffness_table(self) -> str:
+        """The ``stiffness_table`` parameter of this case: the name of a shipped reference table (the GearPair
+        FMU finds it in its resources/), else the path of a table generated into the cache."""
+        ref = self._reference_table()
+        if ref is not None:
+            return ref.name
+        return str(self._generated_table())
+
+    def _generated_table(self) -> Path:
+        from cemg.stiffness import compute_mesh_stiffness
+        from cemg.stiffness.table_file import write_table
+
+        key = hashlib.sha256(repr((self.crack_percent, self.crack_start, self.torque_Nm,
+                                   _stiffness_code_hash())).encode()).hexdigest()[:16]
+        path = cache_dir() / "stiffness" / f"tvms_{self.name}_{key}.txt"
+        if path.is_file():
+            return path
+        try:
+            table = compute_mesh_stiffness(float(self.crack_percent), gear_torque=self.torque_Nm).to_table()
+        except Exception as exc:
+            raise CaseError(f"case {self.name}: the mesh stiffness table could not be computed ({exc})") from None
+        if self.load is not None:
+            table.header["load_preset"] = self.load
+        partial = path.with_name(f"{path.name}.{os.getpid()}.part")
+        write_table(partial, table)
+        partial.replace(path)
+        return path
+
+    # ---- the scenario ----
+    def scenario_doc(self, *, duration_s: float | None = None, settle_time_s: float | None = None,
+                     log: list | None = None) -> dict:
+        """The template's scenario with this case's values (a TOML document as a dict)."""
+        template = shipped_scenario(self.template)
+        doc = tomllib.loads(template.read_text())
+        fmus = doc.get("fmus", {})
+        if GEAR_ALIAS not in fmus or MOTOR_ALIAS not in fmus:
+            raise CaseError(f"case {self.name}: template {template} must have [fmus.{GEAR_ALIAS}] and "
+                            f"[fmus.{MOTOR_ALIAS}] (it has {sorted(fmus)})")
+        gear = fmus[GEAR_ALIAS].setdefault("parameters", {})
+        motor = fmus[MOTOR_ALIAS].setdefault("parameters", {})
+        if self.V_ll_V is not None:
+            motor["V_ll"] = float(self.V_ll_V)
+        if self.f_s_Hz is not None:
+            motor["f_s"] = float(self.f_s_Hz)
+        f_s, poles = float(motor.get("f_s", 50.0)), int(motor.get("P", 4))
+        gear["T_L"] = self.torque_Nm
+        w_sync = 2.0 * math.pi * f_s / (poles / 2)
+        gear["w_m0"] = round(w_sync * (1.0 - (_SLIP_AT_ZERO + _SLIP_PER_NM * self.torque_Nm)), 2)
+        gear["stiffness_table"] = self.stiffness_table()
+        sim = doc.setdefault("simulation", {})
+        sim.pop("output", None)
+        sim["description"] = f"case {self.name}"
+        if duration_s is not None:
+            sim["duration_s"] = float(duration_s)
+        if settle_time_s is not None:
+            sim["settle_time_s"] = float(settle_time_s)
+        if log:
+            logged = doc.setdefault("log", {}).setdefault("variables", [])
+            logged += [q for q in log if q not in logged]
+        doc["labels"] = self.labels()
+        return doc
+
+    def scenario_text(self, **kwargs) -> str:
+        import tomli_w
+
+        return tomli_w.dumps(self.scenario_doc(**kwargs))
+
+    def scenario(self, **kwargs):
+        """The parsed :class:`cemg.cosim.scenario.Scenario` of this case (relative paths from the template's folder)."""
+        template = shipped_scenario(self.template)
+        try:
+            return parse_scenario(self.scenario_text(**kwargs), source=f"{self.name}.toml", base_dir=template.parent)
+        except ScenarioError as exc:
+            raise CaseError(f"case {self.name}: {exc}") from None
+
+    def table_path(self) -> Path:
+        """The file of :meth:`stiffness_table` (resolved like the FMU does)."""
+        return resolve_table(self.stiffness_table())
+
+
+def _stiffness_code_hash() -> str:
+    """Hash of the stiffness model's code and coefficient files: a generated table is recomputed whenever
+    they change, so the cache never hands back a table of an older model."""
+    from cemg import stiffness
+
+    root = Path(stiffness.__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(root.glob("*.py")) + [root / "resources" / "coupling_coefficients.txt"]:
+        h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()[:16]
