@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cemg.fmu import builder as fmu_build  # noqa: E402
+from cemg.fmus import builder as fmu_build  # noqa: E402
 from cemg.cosim.cosim_master import run_scenario  # noqa: E402
 from cemg.cosim.scenario import parse_scenario  # noqa: E402
 

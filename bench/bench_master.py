@@ -63,7 +63,7 @@ def measure_fmpy_high_level(steps: int) -> float:
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from cemg.fmu.builder import ensure_fmu
+    from cemg.fmus.builder import ensure_fmu
 
     units = {}
     for alias, name in (("mechanical", "GearPair"), ("electrical", "InductionMotor")):
@@ -102,7 +102,7 @@ def measure_fmpy_high_level(steps: int) -> float:
 def measure_libcosim(steps: int) -> float:
     from libcosim_runner import run_libcosim
 
-    from cemg.fmu.builder import ensure_fmu
+    from cemg.fmus.builder import ensure_fmu
 
     fmus = {"mechanical": ensure_fmu("GearPair"), "electrical": ensure_fmu("InductionMotor")}
     conns = [("electrical.T_e", "mechanical.T_e"), ("mechanical.w_m", "electrical.w_m")]
@@ -121,7 +121,7 @@ def main() -> None:
               "fmpy": lambda: measure_fmpy_high_level(args.steps), "libcosim": lambda: measure_libcosim(args.steps)}
         print(json.dumps({"per_step_s": fn[args.mode]()}))
         return
-    from cemg.fmu.builder import ensure_fmu
+    from cemg.fmus.builder import ensure_fmu
 
     ensure_fmu("GearPair"), ensure_fmu("InductionMotor")
     res = {}

@@ -9,7 +9,7 @@ package            folder           job
 cemg.analysis      ``analysis/``    signal processing of the diagnosis chain (imports no other layer)
 cemg.stiffness     ``stiffness/``   mesh stiffness model, the table file format and its resolver
 cemg.modelica      ``modelica/``    Modelica sources of the components (data only)
-cemg.fmu           ``fmu/``         FMU C sources and their build into the per-user cache
+cemg.fmus           ``fmu/``         FMU C sources and their build into the per-user cache
 cemg.cosim         ``cosim/``       the FMI co-simulation master: scenario, stepping, results files
 cemg.study         ``study/``       cases, scenarios, the reference study, its report, the default job
 cemg.cli           ``cemg/cli.py``  the ``cemg`` command, on top of everything

@@ -11,11 +11,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cemg.fmu.builder import MODELS
+from cemg.fmus.builder import MODELS
 
 
 def _build(args) -> int:
-    from cemg.fmu import builder as fmu_build
+    from cemg.fmus import builder as fmu_build
 
     names = args.names or list(fmu_build.MODELS)
     for name in names:
@@ -76,7 +76,7 @@ def main(argv=None) -> int:
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
     sub.add_parser("study", help="the reference study (see cemg study --help)")
     args = p.parse_args(argv)
-    from cemg.fmu.builder import FMUBuildError
+    from cemg.fmus.builder import FMUBuildError
     from cemg.cosim.scenario import ScenarioError
     from cemg.study.case import CaseError
 

@@ -32,9 +32,9 @@ import pandas as pd
 try:
     from cemg.cosim.results import write_results
     from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
-    from cemg.fmu import builder as fmu_build
+    from cemg.fmus import builder as fmu_build
 except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
-    if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmu"):
+    if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmus"):
         raise
     sys.exit(f"cosim_master: the cemg package is not installed ({_exc}); install it first: python -m pip install .")
 
@@ -65,7 +65,7 @@ def _sha256(path: Path) -> str:
 
 
 def resolve_fmu(sc: Scenario, alias: str) -> Path:
-    """A project FMU name (built on demand by :mod:`cemg.fmu.builder`) or a .fmu path relative to the scenario."""
+    """A project FMU name (built on demand by :mod:`cemg.fmus.builder`) or a .fmu path relative to the scenario."""
     ref = sc.fmus[alias].fmu
     if fmu_build.is_project_fmu(ref):
         return fmu_build.ensure_fmu(ref)

@@ -14,7 +14,7 @@ inputs, fixes the communication step and the windows, and lists the variables to
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
 
     [fmus.electrical]
-    fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmu) or a path to a .fmu file
+    fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmus) or a path to a .fmu file
     parameters = { V_ll = 400.0, f_s = 50.0 }
     inputs = { }             # constant values of unconnected inputs (e.g. a prescribed speed)
 

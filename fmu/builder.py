@@ -1,9 +1,10 @@
-"""Build the project's FMUs from the C sources installed with the package (``cemg.fmu``).
+"""Build the project's FMUs from the C sources installed with the package (``cemg.fmus``).
 
-Each archive holds the model's ``modelDescription.xml``, the C sources (the shared layer of
+Each archive holds the model's ``modelDescription.xml``, its ``resources/`` (the GearPair FMU's: the reference
+mesh stiffness tables, written there by ``cemg stiffness --reference``), the C sources (the shared layer of
 ``common/``, the model's ``model.c`` and ``config.h``, those of ``EXTRA_SOURCES`` (the GearPair FMU's
 stiffness table reader, kept in the Modelica package) and the FMI 2.0 headers that fmpy ships), the
-``resources/`` and the binary of this platform compiled by ``fmpy.build.build_platform_binary`` (CMake
+binary of this platform compiled by ``fmpy.build.build_platform_binary`` (CMake
 and the C compiler), exactly as fmpy builds a source FMU.
 
 Where the archives go: a per-user cache (``platformdirs.user_cache_dir("cemg")/fmu``, or
@@ -36,17 +37,8 @@ def _package_dir(package: str) -> Path:
     return Path(str(files(package)))
 
 
-FMU_SOURCE_DIR = _package_dir("cemg.fmu")
+FMU_SOURCE_DIR = _package_dir("cemg.fmus")
 COMMON_DIR = FMU_SOURCE_DIR / "common"
-
-
-def _extra_resources(name: str) -> list[Path]:
-    """Resources shipped inside an FMU besides ``<Name>/resources/``: the GearPair FMU carries the
-    reference mesh stiffness tables of :mod:`cemg.stiffness` (other tables are passed by path)."""
-    if name == "GearPair":
-        return sorted(p for p in (_package_dir("cemg.stiffness") / "resources").glob("*.txt")
-                      if p.name != "coupling_coefficients.txt")
-    return []
 
 
 def _extra_sources(name: str) -> list[Path]:
@@ -85,7 +77,7 @@ def _model_files(name: str) -> tuple[list[Path], list[Path]]:
         raise FMUBuildError(f"FMU {name!r}: {model_dir / 'model.c'} does not exist (known FMUs: {', '.join(MODELS)})")
     sources = [model_dir / "modelDescription.xml", model_dir / "model.c", model_dir / "config.h",
                *sorted(COMMON_DIR.glob("*.[ch]")), *_extra_sources(name)]
-    resources = [p for p in sorted((model_dir / "resources").rglob("*")) if p.is_file()] + _extra_resources(name)
+    resources = [p for p in sorted((model_dir / "resources").rglob("*")) if p.is_file()]
     missing = [str(f) for f in sources + resources if not f.is_file()]
     if missing:
         raise FMUBuildError(f"FMU {name!r}: missing source files {missing}")
@@ -134,8 +126,7 @@ def build_fmu(name: str, quiet: bool = True, output_dir: str | Path | None = Non
         for f in sources[1:] + sorted(fmi_headers_dir().glob("fmi2*.h")):
             shutil.copy2(f, unzipdir / "sources" / f.name)
         for f in resources:
-            inside = model_dir / "resources"
-            dest = unzipdir / "resources" / (f.relative_to(inside) if inside in f.parents else f.name)
+            dest = unzipdir / "resources" / f.relative_to(model_dir / "resources")
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(f, dest)
         build_dir = Path(tmp) / "cmake"

@@ -1,6 +1,6 @@
 """cemg stiffness (= python -m cemg.stiffness): write mesh stiffness tables (and the figure).
 
-    cemg stiffness --reference            # the 8 reference tables into the package (stiffness/resources/)
+    cemg stiffness --reference            # the 8 reference tables into the package (fmu/GearPair/resources/)
     cemg stiffness --levels 0 35 --gear-torque 4.0 --out /tmp/tables --figure /tmp/tvms.png
     cemg stiffness --coupling             # recompute the FE coupling coefficients
 """
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     load.add_argument("--mesh-force", type=float, help="mesh force along the line of action, N")
     load.add_argument("--preset", choices=sorted(LOAD_PRESETS_NM), help="reference-study load preset")
     ap.add_argument("--tag", default="", help="suffix of the file names (e.g. 50lb)")
-    ap.add_argument("--out", default=None, help="output folder (default: the package's stiffness/resources/ with --reference, else the current folder)")
+    ap.add_argument("--out", default=None, help="output folder (default: the package's fmu/GearPair/resources/ with --reference, else the current folder)")
     ap.add_argument("--figure", help="also write the stiffness figure (PNG) to this path")
     for name in ("root_segment", "real_profile", "coupling_term", "fillet_foundation"):
         ap.add_argument(f"--no-{name.replace('_', '-')}", action="store_true", help=f"switch off {name}")

@@ -38,7 +38,7 @@ from .geometry import GearPair
 from .hertz import HERTZ_MODELS, hertz_stiffness
 from .tooth import Crack, ToothModel
 
-#: reference study loads: brake torque on the gear shaft, 25 and 50 lbf.in (DESIGN.md 3.2)
+#: reference study loads: brake torque on the gear shaft, 25 and 50 lbf.in (docs/architecture.md, "GearPair")
 LBF_IN = 0.1129848290276167
 LOAD_PRESETS_NM = {"25lb": 25 * LBF_IN, "50lb": 50 * LBF_IN}
 

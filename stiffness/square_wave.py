@@ -4,8 +4,8 @@ This is the textbook idealisation of the time-varying mesh stiffness (e.g. Chaar
 Eur. J. Mech. A/Solids 28 (2009) 461-468, Fig. 1; Mohammed, Rantatalo & Aidanpaa, MSSP 54-55 (2015)):
 the stiffness takes one value while one tooth pair carries the load and another while two pairs do,
 switching where a pair enters at the start of the path of contact and where a pair leaves at its
-end. It stands in for the improved analytical model (IAM-TVMS, DESIGN.md 4) until its tables
-``tvms_crackNN.txt`` are in ``stiffness/resources/``; the scenario files name both
+end. It stands in for the improved analytical model (IAM-TVMS, docs/architecture.md, "Mesh stiffness") until its tables
+``tvms_crackNN.txt`` are in ``fmu/GearPair/resources/``; the scenario files name both
 (``"tvms_crack20.txt;square_crack20.txt"``) and the GearPair FMU takes the first that exists, so the
 switch needs no edit.
 
@@ -35,7 +35,7 @@ tooth 0 is in by ``1 - 0.5 q/100``. This is **not** a crack model (that is the I
 makes tooth 0 softer so that the crack scenarios exercise the chain (once-per-revolution modulation)
 before the real tables exist.
 
-    python -m cemg.stiffness.square_wave            # writes stiffness/resources/square_crack{00,20,40,60}.txt
+    python -m cemg.stiffness.square_wave            # writes fmu/GearPair/resources/square_crack{00,20,40,60}.txt
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ if __package__ in (None, ""):
 from cemg.stiffness import GearPair, iso6336_stiffness
 from cemg.stiffness.table_file import StiffnessTable, write_table
 
-STIFFNESS_DIR = Path(__file__).resolve().parent / "resources"
+from cemg.stiffness.table_file import REFERENCE_DIR as STIFFNESS_DIR  # noqa: E402
 CRACK_LEVELS = (0, 20, 40, 60)
 
 
@@ -68,7 +68,7 @@ def square_wave_table(crack_level_percent: float = 0.0, pair: GearPair | None = 
                       n_points: int = 3800, k_single: float | None = None,
                       k_double: float | None = None) -> StiffnessTable:
     """The square-wave table over one pinion revolution (see the module docstring); ``pair``: the
-    geometry (:class:`cemg.stiffness.GearPair`, default the pair of DESIGN.md 3.2)."""
+    geometry (:class:`cemg.stiffness.GearPair`, default the pair of docs/architecture.md, "GearPair")."""
     pair = pair or GearPair()
     pin = pair.pinion
     if not 0.0 <= crack_level_percent <= 100.0:

@@ -3,7 +3,7 @@
 A table holds, over one full pinion revolution, the total mesh stiffness ``k_mesh`` and, for each
 tooth-pair slot, the stiffness ``k_i`` of the pair in that slot and the position ``s_i`` of its contact
 point on the line of action. The GearPair FMU interpolates it linearly and periodically in the pinion
-angle (DESIGN.md 3.2); it never recomputes stiffness in its step loop.
+angle (docs/architecture.md, "GearPair"); it never recomputes stiffness in its step loop.
 
 File format (plain text, so that the C reader needs nothing but ``strtod``)::
 
@@ -39,12 +39,13 @@ Conventions:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
-#: the reference tables shipped with the package (and inside the GearPair FMU's resources/)
-REFERENCE_DIR = Path(__file__).resolve().parent / "resources"
+#: the reference tables shipped with the package: the GearPair FMU's resources/ (fmu/GearPair/resources/)
+REFERENCE_DIR = Path(str(files("cemg.fmus"))) / "GearPair" / "resources"
 FORMAT_LINE = "# CEMG mesh stiffness table v1"
 GEOMETRY_KEYS = ("Z_p", "Z_g", "module_m", "pressure_angle_deg", "face_width_m", "E_Pa", "nu")
 REQUIRED_KEYS = GEOMETRY_KEYS + ("crack_level_percent", "n_points", "n_pairs")

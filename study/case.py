@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from cemg.cosim.scenario import ScenarioError, parse_scenario
-from cemg.fmu.builder import cache_dir
+from cemg.fmus.builder import cache_dir
 from cemg.stiffness.model import LOAD_PRESETS_NM
 from cemg.stiffness.table_file import REFERENCE_DIR, resolve_table
 

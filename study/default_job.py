@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cemg.fmu import builder as fmu_build
+from cemg.fmus import builder as fmu_build
 from cemg.cosim.cosim_master import run_scenario
 from cemg.study.case import Case
 from cemg.study.figures import plot_first_window

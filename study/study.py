@@ -171,7 +171,7 @@ def _run_pool(jobs: list, workers: int, desc: str, progress: bool) -> None:
 
 def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     """Run (or resume) a study; returns the paths of what it wrote and the tables."""
-    from cemg.fmu.builder import ensure_fmu
+    from cemg.fmus.builder import ensure_fmu
 
     cfg = cfg or StudyConfig()
     for k, v in overrides.items():

@@ -406,7 +406,7 @@ def class_kind(qualified: str) -> str:
 # ---------------------------------------------------------------------------------------------------------
 # Mesh stiffness tables for the Modelica side
 # ---------------------------------------------------------------------------------------------------------
-TABLE_DIR = REPO_ROOT / "stiffness" / "resources"
+TABLE_DIR = REPO_ROOT / "fmu" / "GearPair" / "resources"
 
 
 def reduce_rows(table) -> np.ndarray:

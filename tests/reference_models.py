@@ -2,7 +2,7 @@
 monolithic RK4 integrator of the coupled system, for the tests.
 
 Written from the equations (Krause, Wasynczuk & Sudhoff, *Analysis of Electric Machinery and Drive
-Systems*, 3rd ed., ch. 6 for the machine; seed paper eqs. (16)-(24) as DESIGN.md 3.2 states them and
+Systems*, 3rd ed., ch. 6 for the machine; seed paper eqs. (16)-(24) as docs/architecture.md, "GearPair" states them and
 fmu/GearPair/model.c documents them for the gears), not translated from the C code, so that agreement
 cross-checks the C code:
 

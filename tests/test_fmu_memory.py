@@ -459,7 +459,7 @@ except ImportError:  # run as a script under valgrind without pytest's import co
 if pytest is not None:
 
     def _unzipped(name: str, tmp_root: Path) -> Path:
-        from cemg.fmu.builder import FMU_SOURCE_DIR, ensure_fmu
+        from cemg.fmus.builder import FMU_SOURCE_DIR, ensure_fmu
 
         if not (FMU_SOURCE_DIR / name / "model.c").is_file():
             pytest.skip(f"the {name} FMU sources are not there yet")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cemg.fmu.builder import ensure_fmu
+from cemg.fmus.builder import ensure_fmu
 from cemg.stiffness.square_wave import square_wave_table
 from cemg.stiffness.table_file import StiffnessTable, read_table, write_table
 
@@ -16,7 +16,7 @@ from fmu_driver import Extracted, Instance
 from reference_models import GearParams, gear_rk4, natural_frequencies
 
 H = 1e-5
-SQUARE = Path(__file__).resolve().parent.parent / "stiffness" / "resources" / "square_crack60.txt"
+SQUARE = Path(__file__).resolve().parent.parent / "fmu" / "GearPair" / "resources" / "square_crack60.txt"
 
 
 @pytest.fixture(scope="module")

@@ -169,7 +169,7 @@ def test_finds_the_first_existing_candidate_and_the_project_tables(reader, tmp_p
     h, err = reader.load(f"{tmp_path / 'missing.txt'}; {path}")
     assert h, err
     reader.lib.cemg_table_free(h)
-    # a bare file name is found in the project's stiffness/resources (from the source file's location)
+    # a bare file name is found in the project's fmu/GearPair/resources (from the source file's location)
     h, err = reader.load(f"no_such_table.txt;{path.name}")
     assert h, err
     reader.lib.cemg_table_free(h)

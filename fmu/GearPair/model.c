@@ -2,7 +2,7 @@
  * GearPair: one-stage spur gear pair with lateral bearing motion, torsion of pinion, gear and motor
  * rotor, time-varying mesh stiffness from a table, mesh damping, sliding friction and contact loss.
  *
- * Seed paper eqs. (16)-(24) as DESIGN.md 3.2 states them. The lumped-parameter form (lateral x/y of
+ * Seed paper eqs. (16)-(24) as docs/architecture.md, "GearPair" states them. The lumped-parameter form (lateral x/y of
  * both gears on their bearings, torsion, mesh spring-damper along the line of action) is the one of
  * Chaari, Fakhfakh & Haddar, "Analytical modelling of spur gear tooth crack and influence on gearmesh
  * stiffness", Eur. J. Mech. A/Solids 28 (2009) 461-468, and of Mohammed, Rantatalo & Aidanpaa,
@@ -34,7 +34,7 @@
  *   I_p w_p' = T_s - r_bp N - M_p - B_p w_p
  *   I_g w_g' = r_bg N + M_g - T_L - B_g w_g
  *
- * Choices where the seed paper is silent or ambiguous (stated in DESIGN.md 3.2 and the README):
+ * Choices where the seed paper is silent or ambiguous (stated in docs/architecture.md, "GearPair" and the README):
  * - "viscous losses B_v" is read as the viscous friction of the motor rotor (bearings, windage) of
  *   the same Simscape 5 hp preset that gives J_m; B_p and B_g (default 0) add viscous losses on the
  *   pinion and gear shafts.
@@ -189,7 +189,7 @@ static fmi2Status load_table(ModelInstance *m) {
 
 /* ------------------------------------------------------------------ defaults */
 
-/* Default gear pair of the mesh stiffness literature (DESIGN.md 3.2; Tian 2004, Wu, Zuo & Parey 2008,
+/* Default gear pair of the mesh stiffness literature (docs/architecture.md, "GearPair"; Tian 2004, Wu, Zuo & Parey 2008,
  * Chen & Shao 2011): Z_p = 19, Z_g = 48, module 3.2 mm, 20 deg, face width 16 mm. Parameter sources are
  * given at each value. */
 void model_set_defaults(ModelInstance *m) {
@@ -210,7 +210,7 @@ void model_set_defaults(ModelInstance *m) {
     d->m_g = 2.88;
     d->I_p = 4.3659e-4;
     d->I_g = 8.3602e-3;
-    /* Motor rotor inertia of the Simscape 5 hp 400 V 50 Hz preset (DESIGN.md 3.1) */
+    /* Motor rotor inertia of the Simscape 5 hp 400 V 50 Hz preset (docs/architecture.md, "InductionMotor") */
     d->J_m = 0.0131;
     /* Bearing radial stiffness and damping of the same parameter set (Wu, Zuo & Parey 2008) */
     d->k_px = d->k_py = d->k_gx = d->k_gy = 6.56e8;
@@ -229,7 +229,7 @@ void model_set_defaults(ModelInstance *m) {
     d->zeta = 0.07;
     d->mu = 0.06;
     d->backlash = 1.0e-4;
-    /* Operating point: "25 lb" load = 25 lbf.in brake torque on the gear shaft (DESIGN.md 3.2) and the
+    /* Operating point: "25 lb" load = 25 lbf.in brake torque on the gear shaft (docs/architecture.md, "GearPair") and the
      * steady speed of the default machine at that load (equivalent circuit, slip 0.235 %) */
     d->T_L = 2.825;
     d->w_m0 = 156.71;

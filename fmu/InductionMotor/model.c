@@ -1,7 +1,7 @@
 /*
  * InductionMotor: three-phase squirrel-cage induction machine in natural abc coordinates.
  *
- * Equations (DESIGN.md 3.1; seed paper eqs. (8)-(15) with the corrections of Krause, Wasynczuk &
+ * Equations (docs/architecture.md, "InductionMotor"; seed paper eqs. (8)-(15) with the corrections of Krause, Wasynczuk &
  * Sudhoff, "Analysis of Electric Machinery and Drive Systems", 3rd ed., Wiley 2013, sections 6.2-6.4):
  *
  *   lambda = L(theta_e) i,  with theta_e = (P/2) theta_m                          (Krause 6.2-17)

@@ -223,7 +223,7 @@ equation
     experiment(StartTime=0, StopTime=1, Interval=1e-05),
     Documentation(info="<html>
 <p>The mechanical component of the CEMG co-simulation, the same equations as <code>fmu/GearPair/model.c</code>
-(DESIGN.md 3.2). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
+(docs/architecture.md, "GearPair"). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
 x is perpendicular to it. theta_p, theta_g and theta_m are positive in the running sense of each body.</p>
 <pre>
   delta = y_p - y_g + r_bp theta_p - r_bg theta_g
@@ -243,7 +243,7 @@ by default the file <code>stiffness_table</code> is read by an external C object
 (the header's geometry must match Z_p, Z_g, module, pressure_angle and face_width); redeclare
 <code>MeshStiffness</code> as <code>CEMG.MeshStiffness.Table(table=...)</code> to give the rows as a matrix.
 Relative names in <code>stiffness_table</code> are looked up in the working directory and in the project's
-<code>stiffness/resources</code> (the FMU looks in its <code>resources/</code>).</p>
+<code>fmu/GearPair/resources</code> (the FMU looks in its <code>resources/</code>).</p>
 <p>Start: both gears turn at w_m0; with start_static, every elastic element carries the static load of T_L (and of
 the viscous and friction torques at w_m0), computed from the stiffness at theta_p0. The energy outputs integrate the
 power flows; E_balance is the residual of the energy identity.</p>

@@ -12,7 +12,7 @@
  *
  * File name: one or more candidates separated by ';', the first that exists is used. Each candidate is an
  * absolute path, or a relative name looked for in the caller's directories (CemgTableEnv.dirs, in order):
- * - Modelica (cemg_table_load): the working directory, then the project's table folder stiffness/resources
+ * - Modelica (cemg_table_load): the working directory, then the project's table folder fmu/GearPair/resources
  *   (found from the location of this source file, when the package is used from the project's checkout);
  * - the FMU: its resources/ folder, then the working directory.
  *
@@ -375,7 +375,7 @@ static void cemg_project_dir(char *out, size_t nout) {
     if (!slash || (size_t)(slash - here) + 40 >= nout) return;
     memcpy(out, here, (size_t)(slash - here));
     out[slash - here] = '\0';
-    cemg_join(out + (slash - here), nout - (size_t)(slash - here), "/../../../../stiffness/resources", NULL, NULL);
+    cemg_join(out + (slash - here), nout - (size_t)(slash - here), "/../../../../fmu/GearPair/resources", NULL, NULL);
 }
 
 CEMG_API void cemg_table_free(CemgTable *T) { cemg_table_release(T, free); }
