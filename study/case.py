@@ -13,7 +13,12 @@ Knobs (units in the names):
 * ``load``: a load preset of the reference study (``"25lb"``, ``"50lb"``: brake torques of 25 and 50
   lbf.in on the gear shaft), or ``gear_torque_Nm`` given directly (then ``load`` is None);
 * ``V_ll_V``, ``f_s_Hz``: supply line-to-line RMS voltage and frequency (None: the template's);
-* ``template``: the scenario the case is put into (a shipped scenario name or a path).
+* ``template``: the scenario the case is put into (a shipped scenario name or a path);
+* ``table``: a mesh stiffness table of one's own (a path, or a file name of the GearPair FMU's resources/)
+  instead of the model's; its header's crack level must be ``crack_percent``.
+
+A table that cannot be found is a :class:`CaseError` naming the case and every path searched; nothing
+falls back to another table (the square-wave tables are used only where a scenario names them).
 """
 from __future__ import annotations
 
@@ -26,7 +31,7 @@ from pathlib import Path
 from cemg.cosim.scenario import ScenarioError, parse_scenario
 from cemg.fmus.builder import cache_dir
 from cemg.stiffness.model import LOAD_PRESETS_NM
-from cemg.stiffness.table_file import REFERENCE_DIR, resolve_table
+from cemg.stiffness.table_file import REFERENCE_DIR, TableNotFoundError, read_table, resolve_table
 
 try:
     import tomllib
@@ -64,12 +69,13 @@ def shipped_scenario(name_or_path: str | Path) -> Path:
 @dataclass(frozen=True)
 class Case:
     crack_percent: float = 0.0
-    load: str | None = "25lb"
+    load: str | None = None          # default (neither load nor gear_torque_Nm given): "25lb"
     gear_torque_Nm: float | None = None
     crack_start: str = "base_circle"
     V_ll_V: float | None = None
     f_s_Hz: float | None = None
     template: str = "default"
+    table: str | None = None
 
     def __post_init__(self):
         if isinstance(self.crack_percent, bool) or not isinstance(self.crack_percent, (int, float)) \
@@ -77,9 +83,10 @@ class Case:
             raise CaseError(f"case: crack_percent = {self.crack_percent!r} must be a number in [0, 100] %")
         if self.crack_start not in CRACK_STARTS:
             raise CaseError(f"case: crack_start = {self.crack_start!r}; allowed: {list(CRACK_STARTS)}")
-        if (self.load is None) == (self.gear_torque_Nm is None):
-            raise CaseError(f"case: give either load (one of {sorted(LOAD_PRESETS_NM)}) or gear_torque_Nm, "
-                            f"not {'both' if self.load is not None else 'neither'}")
+        if self.load is not None and self.gear_torque_Nm is not None:
+            raise CaseError(f"case: give either load (one of {sorted(LOAD_PRESETS_NM)}) or gear_torque_Nm, not both")
+        if self.load is None and self.gear_torque_Nm is None:
+            object.__setattr__(self, "load", "25lb")
         if self.load is not None and self.load not in LOAD_PRESETS_NM:
             raise CaseError(f"case: load = {self.load!r}; allowed presets: {sorted(LOAD_PRESETS_NM)} "
                             "(or give gear_torque_Nm)")
@@ -120,8 +127,11 @@ class Case:
         return path if path.is_file() else None
 
     def stiffness_table(self) -> str:
-        """The ``stiffness_table`` parameter of this case: the name of a shipped reference table (the GearPair
-        FMU finds it in its resources/), else the path of a table generated into the cache."""
+        """The ``stiffness_table`` parameter of this case: the case's own ``table``, else the name of a
+        shipped reference table (the GearPair FMU finds it in its resources/), else the path of a table
+        generated into the cache."""
+        if self.table is not None:
+            return str(self.table_path())
         ref = self._reference_table()
         if ref is not None:
             return ref.name
@@ -196,7 +206,16 @@ class Case:
 
     def table_path(self) -> Path:
         """The file of :meth:`stiffness_table` (resolved like the FMU does)."""
-        return resolve_table(self.stiffness_table())
+        try:
+            path = resolve_table(self.table if self.table is not None else self.stiffness_table())
+        except TableNotFoundError as exc:
+            raise CaseError(f"case {self.name}: {exc}") from None
+        if self.table is not None:
+            level = read_table(path).header.get("crack_level_percent")
+            if level is None or abs(float(level) - self.crack_percent) > 1e-9:
+                raise CaseError(f"case {self.name}: table {path} is for a {level} % crack, not "
+                                f"crack_percent = {self.crack_percent:g} %")
+        return path
 
 
 def _stiffness_code_hash() -> str:
