@@ -33,8 +33,11 @@ import pandas as pd
 
 from cemg.study.case import SCENARIO_DIR, Case
 
-LOADS = ("25lb", "50lb")
-CRACKS = (0, 20, 40, 60)
+from cemg.stiffness.model import LOAD_PRESETS_NM
+from cemg.stiffness.tables import REFERENCE_LEVELS
+
+LOADS = tuple(LOAD_PRESETS_NM)                      # "25lb", "50lb"
+CRACKS = tuple(int(c) for c in REFERENCE_LEVELS)    # the levels of the shipped tables: 0, 20, 40, 60 %
 SNRS_DB = (-10.0, 10.0)
 CHANNELS = {"vibration": "mechanical.y_p", "current": "electrical.i_as"}
 ANGLE_CHANNEL = "mechanical.theta_p"

@@ -7,6 +7,7 @@ the build of the package and of the FMUs, not a download of numpy; ``cemg`` itse
 environment's own site-packages, never from the checkout.
 """
 import os
+import shutil
 import subprocess
 import venv
 from pathlib import Path
@@ -24,8 +25,13 @@ def installed(tmp_path_factory):
     site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                capture_output=True, text=True, check=True).stdout.strip())
     before = set(os.listdir(site))
+    # a copy of the checkout as a user gets it (no build/ left from an earlier build, whose stale files
+    # setuptools would put into the wheel, and nothing written into the working tree)
+    src = tmp_path_factory.mktemp("src") / "cemg"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "build", "*.egg-info", "__pycache__",
+                                                             ".pytest_cache", "results", "study_output"))
     out = subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--disable-pip-version-check",
-                          str(ROOT)], capture_output=True, text=True, timeout=600)
+                          str(src)], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     return env_dir, py, site, set(os.listdir(site)) - before
 

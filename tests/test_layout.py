@@ -102,3 +102,10 @@ def test_no_code_cites_a_file_outside_the_repository():
             if p.suffix in (".py", ".c", ".h", ".mo", ".toml", ".xml") and ".venv" not in p.parts
             and "DESIGN.md" in p.read_text(errors="replace") and p.name != "test_layout.py"]
     assert not hits, hits
+
+
+def test_stiffness_command_names_itself():
+    out = subprocess.run([sys.executable, "-m", "cemg", "stiffness", "--help"], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("usage: cemg stiffness")
