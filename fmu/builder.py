@@ -1,6 +1,7 @@
 """Build the project's FMUs from the C sources installed with the package (``cemg.fmus``).
 
-Each archive holds the model's ``modelDescription.xml``, its ``resources/`` (the GearPair FMU's: the reference
+Each archive holds the model's ``modelDescription.xml`` (generated: written from the C variable table of
+the binary just compiled, ``model_description.py``), its ``resources/`` (the GearPair FMU's: the reference
 mesh stiffness tables, written there by ``cemg stiffness --reference``), the C sources (the shared layer of
 ``common/``, the model's ``model.c`` and ``config.h``, those of ``EXTRA_SOURCES`` (the GearPair FMU's
 stiffness table reader, kept in the Modelica package) and the FMI 2.0 headers that fmpy ships), the
@@ -25,6 +26,8 @@ import tempfile
 import zipfile
 from importlib.resources import files
 from pathlib import Path
+
+from .model_description import bootstrap_xml, check_model_variables, model_description_xml, read_interface
 
 MODELS = ("InductionMotor", "GearPair")
 CMAKE_OPTIONS = {"CMAKE_SHARED_LINKER_FLAGS:STRING": "-lm",
@@ -75,8 +78,8 @@ def _model_files(name: str) -> tuple[list[Path], list[Path]]:
     model_dir = FMU_SOURCE_DIR / name
     if not (model_dir / "model.c").is_file():
         raise FMUBuildError(f"FMU {name!r}: {model_dir / 'model.c'} does not exist (known FMUs: {', '.join(MODELS)})")
-    sources = [model_dir / "modelDescription.xml", model_dir / "model.c", model_dir / "config.h",
-               *sorted(COMMON_DIR.glob("*.[ch]")), *_extra_sources(name)]
+    sources = [model_dir / "model.c", model_dir / "config.h", *sorted(COMMON_DIR.glob("*.[ch]")),
+               *_extra_sources(name)]
     resources = [p for p in sorted((model_dir / "resources").rglob("*")) if p.is_file()]
     missing = [str(f) for f in sources + resources if not f.is_file()]
     if missing:
@@ -85,9 +88,10 @@ def _model_files(name: str) -> tuple[list[Path], list[Path]]:
 
 
 def source_files(name: str) -> list[Path]:
-    """Every file an FMU is built from (its cache key is the hash of these)."""
+    """Every file an FMU is built from (its cache key is the hash of these, with the writer of the model
+    description)."""
     sources, resources = _model_files(name)
-    return sources + resources
+    return sources + resources + [FMU_SOURCE_DIR / "model_description.py"]
 
 
 def source_hash(name: str) -> str:
@@ -122,8 +126,10 @@ def build_fmu(name: str, quiet: bool = True, output_dir: str | Path | None = Non
         unzipdir = Path(tmp) / "fmu"
         (unzipdir / "sources").mkdir(parents=True)
         (unzipdir / "resources").mkdir()
-        shutil.copy2(model_dir / "modelDescription.xml", unzipdir / "modelDescription.xml")
-        for f in sources[1:] + sorted(fmi_headers_dir().glob("fmi2*.h")):
+        # fmpy's build reads the model identifier and the source files from a model description: a bootstrap
+        # one without variables, replaced below by the one read from the compiled binary
+        (unzipdir / "modelDescription.xml").write_text(bootstrap_xml(name), encoding="utf-8")
+        for f in sources + sorted(fmi_headers_dir().glob("fmi2*.h")):
             shutil.copy2(f, unzipdir / "sources" / f.name)
         for f in resources:
             dest = unzipdir / "resources" / f.relative_to(model_dir / "resources")
@@ -139,6 +145,7 @@ def build_fmu(name: str, quiet: bool = True, output_dir: str | Path | None = Non
             text = log.read_text(errors="replace")[-4000:] if log.exists() else ""
             raise FMUBuildError(f"FMU {name!r}: compiling the binary failed ({exc}).\n{text}") from exc
         shutil.rmtree(build_dir)
+        _write_model_description(name, unzipdir)
         # a partial file of this process only: builds running side by side never mix their archives
         partial = target.with_name(f"{target.name}.{os.getpid()}.part")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
@@ -161,6 +168,26 @@ def build_fmu(name: str, quiet: bool = True, output_dir: str | Path | None = Non
         partial.replace(copy)
         return copy
     return target
+
+
+def binary_path(unzipdir: Path, name: str) -> Path:
+    """The shared library of this platform inside an unzipped FMU."""
+    import fmpy
+
+    return unzipdir / "binaries" / fmpy.platform / f"{name}{fmpy.sharedLibraryExtension}"
+
+
+def _write_model_description(name: str, unzipdir: Path) -> None:
+    """modelDescription.xml of the unzipped FMU from the variable table compiled into its binary."""
+    try:
+        iface = read_interface(binary_path(unzipdir, name))
+        check_model_variables(iface)
+        text = model_description_xml(iface)
+    except (OSError, AttributeError, ValueError, RuntimeError) as exc:
+        raise FMUBuildError(f"FMU {name!r}: writing modelDescription.xml from the binary failed: {exc}") from exc
+    if iface.name != name:
+        raise FMUBuildError(f"FMU {name!r}: config.h MODEL_NAME is {iface.name!r}; it must be the folder name {name!r}")
+    (unzipdir / "modelDescription.xml").write_text(text, encoding="utf-8")
 
 
 def ensure_fmu(name: str) -> Path:

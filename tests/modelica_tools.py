@@ -271,9 +271,20 @@ class FmuVariable:
     description: str | None
 
 
+def fmu_model_description(fmu_name: str) -> ET.Element:
+    """The root of the modelDescription.xml of the built FMU ``fmu_name`` (generated at build time from the C
+    variable table; built first if the cache holds no archive of the current sources)."""
+    import zipfile
+
+    from cemg.fmus.builder import ensure_fmu
+
+    with zipfile.ZipFile(ensure_fmu(fmu_name)) as zf:
+        return ET.fromstring(zf.read("modelDescription.xml"))
+
+
 def fmu_variables(fmu_name: str) -> dict[str, FmuVariable]:
-    """Parameters, inputs and outputs of fmu/<fmu_name>/modelDescription.xml (the committed source)."""
-    root = ET.parse(FMU_DIR / fmu_name / "modelDescription.xml").getroot()
+    """Parameters, inputs and outputs of the built FMU's modelDescription.xml."""
+    root = fmu_model_description(fmu_name)
     out = {}
     for sv in root.iter("ScalarVariable"):
         caus = sv.get("causality", "local")
@@ -533,7 +544,7 @@ def front_end_interface(rumoca, model: str) -> dict[str, tuple[str, str | None, 
 
 
 def fmu_default_experiment(fmu_name: str) -> dict[str, float]:
-    root = ET.parse(FMU_DIR / fmu_name / "modelDescription.xml").getroot()
+    root = fmu_model_description(fmu_name)
     de = root.find("DefaultExperiment")
     return {} if de is None else {k: float(v) for k, v in de.attrib.items()}
 

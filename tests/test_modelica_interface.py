@@ -15,8 +15,8 @@ PAIRS = [("InductionMotor", "CEMG.InductionMotor"), ("GearPair", "CEMG.GearPair"
 
 
 def _available(fmu_name, model):
-    if not (mt.FMU_DIR / fmu_name / "modelDescription.xml").is_file():
-        pytest.skip(f"fmu/{fmu_name}/modelDescription.xml is not there yet")
+    if not (mt.FMU_DIR / fmu_name / "model.c").is_file():
+        pytest.skip(f"fmu/{fmu_name}/model.c is not there yet")
     if not mt.model_file(model).is_file():
         pytest.fail(f"{mt.model_file(model)} is missing: the Modelica counterpart of the FMU {fmu_name}")
 

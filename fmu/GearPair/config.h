@@ -3,11 +3,12 @@
 #define CEMG_GEAR_PAIR_CONFIG_H
 
 #define MODEL_NAME "GearPair"
+#define MODEL_DESCRIPTION "One-stage spur gear pair: lateral x/y of pinion and gear on bearings, torsion of motor rotor, pinion and gear, time-varying mesh stiffness from a table, mesh damping, sliding friction, contact loss (seed paper eqs. (16)-(24))"
 #define MODEL_GUID "{5b0d7e3a-7c1f-4d52-9a8e-2f6c1b9e4d17}"
 #define N_STRINGS 1
 #define STR_STIFFNESS_TABLE 0
 
-/* Value references (modelDescription.xml uses the same numbers). */
+/* Value references (the generated modelDescription.xml takes them from the variable table). */
 enum {
     /* parameters: geometry (checked against the stiffness table header) */
     VR_Z_P = 1, VR_Z_G = 2, VR_MODULE = 3, VR_PRESSURE_ANGLE = 4, VR_FACE_WIDTH = 5,
@@ -40,6 +41,7 @@ enum {
 #define GP_N_DOF 7
 #define GP_N_ENERGY 8
 #define GP_N_STATES (2 * GP_N_DOF + GP_N_ENERGY)
+#define MODEL_N_STATES GP_N_STATES
 
 typedef struct {
     /* parameters */

@@ -53,7 +53,8 @@
  * energy 1/2 K d_e^2, and E_mesh_damp = integral of (N - K d_e) d(delta)/dt dt (mesh damping and the
  * no-tension clamp). E_balance is the residual of this identity (0 up to the integration error).
  *
- * Time integration: classical RK4 at the internal step with T_e held over the communication step.
+ * Time integration: the shared layer's classical RK4 at the internal step (fmu/common/fmu_layer.c), with T_e
+ * held over the communication step.
  */
 #define _POSIX_C_SOURCE 200809L /* newlocale/uselocale: parse tables in the C locale */
 #include <locale.h>
@@ -67,85 +68,153 @@
 
 #define PI 3.14159265358979323846
 
-#define POS(vr, name, unit, field, hi) VAR_REAL(vr, name, unit, CAUS_PARAMETER, field, 0, hi, RANGE_MIN_OPEN)
-#define NONNEG(vr, name, unit, field, hi) VAR_REAL(vr, name, unit, CAUS_PARAMETER, field, 0, hi, 0)
+#define POS(vr, name, unit, field, hi, desc) VAR_REAL(vr, name, unit, CAUS_PARAMETER, field, 0, hi, RANGE_MIN_OPEN, desc)
+#define NONNEG(vr, name, unit, field, hi, desc) VAR_REAL(vr, name, unit, CAUS_PARAMETER, field, 0, hi, 0, desc)
 
 const VarInfo MODEL_VARIABLES[] = {
-    VAR_INT(VR_Z_P, "Z_p", CAUS_PARAMETER, Z_p, 5, 1000),
-    VAR_INT(VR_Z_G, "Z_g", CAUS_PARAMETER, Z_g, 5, 10000),
-    POS(VR_MODULE, "module", "m", module, 1.0),
-    VAR_REAL(VR_PRESSURE_ANGLE, "pressure_angle", "deg", CAUS_PARAMETER, alpha_deg, 0, 45, RANGE_MIN_OPEN),
-    POS(VR_FACE_WIDTH, "face_width", "m", face_width, 10.0),
-    POS(VR_M_P, "m_p", "kg", m_p, 1e6),
-    POS(VR_M_G, "m_g", "kg", m_g, 1e6),
-    POS(VR_I_P, "I_p", "kg.m2", I_p, 1e6),
-    POS(VR_I_G, "I_g", "kg.m2", I_g, 1e6),
-    POS(VR_J_M, "J_m", "kg.m2", J_m, 1e6),
-    POS(VR_K_PX, "k_px", "N/m", k_px, 1e14),
-    POS(VR_K_PY, "k_py", "N/m", k_py, 1e14),
-    POS(VR_K_GX, "k_gx", "N/m", k_gx, 1e14),
-    POS(VR_K_GY, "k_gy", "N/m", k_gy, 1e14),
-    NONNEG(VR_C_PX, "c_px", "N.s/m", c_px, 1e12),
-    NONNEG(VR_C_PY, "c_py", "N.s/m", c_py, 1e12),
-    NONNEG(VR_C_GX, "c_gx", "N.s/m", c_gx, 1e12),
-    NONNEG(VR_C_GY, "c_gy", "N.s/m", c_gy, 1e12),
-    POS(VR_K_T, "K_t", "N.m/rad", K_t, 1e12),
-    NONNEG(VR_C_T, "C_t", "N.m.s/rad", C_t, 1e9),
-    NONNEG(VR_B_V, "B_v", "N.m.s/rad", B_v, 1e6),
-    NONNEG(VR_B_P, "B_p", "N.m.s/rad", B_p, 1e6),
-    NONNEG(VR_B_G, "B_g", "N.m.s/rad", B_g, 1e6),
-    NONNEG(VR_ZETA, "zeta", "1", zeta, 10.0),
-    NONNEG(VR_MU, "mu", "1", mu, 1.0),
-    NONNEG(VR_BACKLASH, "backlash", "m", backlash, 0.1),
-    VAR_REAL(VR_T_L, "T_L", "N.m", CAUS_PARAMETER, T_L, -1e7, 1e7, 0),
-    VAR_REAL(VR_W_M0, "w_m0", "rad/s", CAUS_PARAMETER, w_m0, -1e5, 1e5, 0),
-    VAR_REAL(VR_THETA_P0, "theta_p0", "rad", CAUS_PARAMETER, theta_p0, -1e6, 1e6, 0),
-    VAR_BOOL(VR_START_STATIC, "start_static", CAUS_PARAMETER, start_static),
-    VAR_REAL(VR_X_P0, "x_p0", "m", CAUS_PARAMETER, x_p0, -0.01, 0.01, 0),
-    VAR_REAL(VR_Y_P0, "y_p0", "m", CAUS_PARAMETER, y_p0, -0.01, 0.01, 0),
-    VAR_REAL(VR_X_G0, "x_g0", "m", CAUS_PARAMETER, x_g0, -0.01, 0.01, 0),
-    VAR_REAL(VR_Y_G0, "y_g0", "m", CAUS_PARAMETER, y_g0, -0.01, 0.01, 0),
-    VAR_INT(VR_N_SUBSTEPS, "n_substeps", CAUS_PARAMETER, n_substeps, 1, 1000000),
-    VAR_STRING(VR_STIFFNESS_TABLE, "stiffness_table", CAUS_PARAMETER, STR_STIFFNESS_TABLE),
-    VAR_REAL(VR_T_E, "T_e", "N.m", CAUS_INPUT, T_e, -1e7, 1e7, 0),
-    VAR_OUTPUT(VR_W_M, "w_m", "rad/s", w_m),
-    VAR_OUTPUT(VR_THETA_M, "theta_m", "rad", theta_m),
-    VAR_OUTPUT(VR_Y_P, "y_p", "m", y_p),
-    VAR_OUTPUT(VR_Y_G, "y_g", "m", y_g),
-    VAR_OUTPUT(VR_X_P, "x_p", "m", x_p),
-    VAR_OUTPUT(VR_X_G, "x_g", "m", x_g),
-    VAR_OUTPUT(VR_A_YP, "a_yp", "m/s2", a_yp),
-    VAR_OUTPUT(VR_THETA_P, "theta_p", "rad", theta_p),
-    VAR_OUTPUT(VR_THETA_G, "theta_g", "rad", theta_g),
-    VAR_OUTPUT(VR_W_P, "w_p", "rad/s", w_p),
-    VAR_OUTPUT(VR_W_G, "w_g", "rad/s", w_g),
-    VAR_OUTPUT(VR_N_MESH, "N_mesh", "N", N_mesh),
-    VAR_OUTPUT(VR_K_MESH, "K_mesh", "N/m", K_mesh),
-    VAR_OUTPUT(VR_DELTA, "delta", "m", delta),
-    VAR_OUTPUT(VR_F_FRIC, "F_fric", "N", F_fric),
-    VAR_OUTPUT(VR_T_SHAFT, "T_shaft", "N.m", T_shaft),
-    VAR_OUTPUT(VR_E_TE, "E_Te", "J", E_Te),
-    VAR_OUTPUT(VR_E_LOAD, "E_load", "J", E_load),
-    VAR_OUTPUT(VR_E_BEARING, "E_bearing", "J", E_bearing),
-    VAR_OUTPUT(VR_E_MESH_DAMP, "E_mesh_damp", "J", E_mesh_damp),
-    VAR_OUTPUT(VR_E_SHAFT_DAMP, "E_shaft_damp", "J", E_shaft_damp),
-    VAR_OUTPUT(VR_E_VISC, "E_visc", "J", E_visc),
-    VAR_OUTPUT(VR_E_FRIC, "E_fric", "J", E_fric),
-    VAR_OUTPUT(VR_W_PARAM, "W_param", "J", W_param),
-    VAR_OUTPUT(VR_E_KIN, "E_kin", "J", E_kin),
-    VAR_OUTPUT(VR_E_POT, "E_pot", "J", E_pot),
-    VAR_OUTPUT(VR_E_BALANCE, "E_balance", "J", E_balance),
-    VAR_OUTPUT(VR_R_BP, "r_bp", "m", r_bp),
-    VAR_OUTPUT(VR_R_BG, "r_bg", "m", r_bg),
-    VAR_OUTPUT(VR_K_MESH_MEAN, "k_mesh_mean", "N/m", k_mesh_mean),
-    VAR_OUTPUT(VR_CRACK_LEVEL, "crack_level", "%", crack_level),
+    VAR_INT(VR_Z_P, "Z_p", CAUS_PARAMETER, Z_p, 5, 1000,
+        "Number of pinion teeth (checked against the stiffness table header)"),
+    VAR_INT(VR_Z_G, "Z_g", CAUS_PARAMETER, Z_g, 5, 10000,
+        "Number of gear teeth (checked against the stiffness table header)"),
+    POS(VR_MODULE, "module", "m", module, 1.0,
+        "Module (> 0; checked against the table header)"),
+    VAR_REAL(VR_PRESSURE_ANGLE, "pressure_angle", "deg", CAUS_PARAMETER, alpha_deg, 0, 45, RANGE_MIN_OPEN,
+        "Pressure angle (checked against the table header)"),
+    POS(VR_FACE_WIDTH, "face_width", "m", face_width, 10.0,
+        "Face width (> 0; checked against the table header)"),
+    POS(VR_M_P, "m_p", "kg", m_p, 1e6,
+        "Pinion mass with its shaft (> 0; Wu, Zuo & Parey 2008)"),
+    POS(VR_M_G, "m_g", "kg", m_g, 1e6,
+        "Gear mass with its shaft (> 0; Wu, Zuo & Parey 2008)"),
+    POS(VR_I_P, "I_p", "kg.m2", I_p, 1e6,
+        "Pinion polar moment of inertia (> 0; Wu, Zuo & Parey 2008)"),
+    POS(VR_I_G, "I_g", "kg.m2", I_g, 1e6,
+        "Gear polar moment of inertia (> 0; Wu, Zuo & Parey 2008)"),
+    POS(VR_J_M, "J_m", "kg.m2", J_m, 1e6,
+        "Motor rotor inertia (> 0; Simscape 5 hp 400 V 50 Hz preset)"),
+    POS(VR_K_PX, "k_px", "N/m", k_px, 1e14,
+        "Pinion bearing stiffness along x (> 0)"),
+    POS(VR_K_PY, "k_py", "N/m", k_py, 1e14,
+        "Pinion bearing stiffness along y, the line of action (> 0)"),
+    POS(VR_K_GX, "k_gx", "N/m", k_gx, 1e14,
+        "Gear bearing stiffness along x (> 0)"),
+    POS(VR_K_GY, "k_gy", "N/m", k_gy, 1e14,
+        "Gear bearing stiffness along y (> 0)"),
+    NONNEG(VR_C_PX, "c_px", "N.s/m", c_px, 1e12,
+        "Pinion bearing damping along x"),
+    NONNEG(VR_C_PY, "c_py", "N.s/m", c_py, 1e12,
+        "Pinion bearing damping along y"),
+    NONNEG(VR_C_GX, "c_gx", "N.s/m", c_gx, 1e12,
+        "Gear bearing damping along x"),
+    NONNEG(VR_C_GY, "c_gy", "N.s/m", c_gy, 1e12,
+        "Gear bearing damping along y"),
+    POS(VR_K_T, "K_t", "N.m/rad", K_t, 1e12,
+        "Torsional stiffness of the motor-pinion shaft (> 0)"),
+    NONNEG(VR_C_T, "C_t", "N.m.s/rad", C_t, 1e9,
+        "Torsional damping of the motor-pinion shaft"),
+    NONNEG(VR_B_V, "B_v", "N.m.s/rad", B_v, 1e6,
+        "Viscous friction of the motor rotor (Simscape preset friction factor)"),
+    NONNEG(VR_B_P, "B_p", "N.m.s/rad", B_p, 1e6,
+        "Viscous loss of the pinion shaft"),
+    NONNEG(VR_B_G, "B_g", "N.m.s/rad", B_g, 1e6,
+        "Viscous loss of the gear shaft"),
+    NONNEG(VR_ZETA, "zeta", "1", zeta, 10.0,
+        "Mesh damping ratio: C = 2 zeta sqrt(K m_p m_g/(m_p+m_g))"),
+    NONNEG(VR_MU, "mu", "1", mu, 1.0,
+        "Sliding friction coefficient of the tooth flanks"),
+    NONNEG(VR_BACKLASH, "backlash", "m", backlash, 0.1,
+        "Total backlash along the line of action (contact loss for -backlash <= delta <= 0)"),
+    VAR_REAL(VR_T_L, "T_L", "N.m", CAUS_PARAMETER, T_L, -1e7, 1e7, 0,
+        "Load (brake) torque on the gear shaft; 25 lbf.in = 2.825 N.m"),
+    VAR_REAL(VR_W_M0, "w_m0", "rad/s", CAUS_PARAMETER, w_m0, -1e5, 1e5, 0,
+        "Initial speed of motor rotor and pinion"),
+    VAR_REAL(VR_THETA_P0, "theta_p0", "rad", CAUS_PARAMETER, theta_p0, -1e6, 1e6, 0,
+        "Initial pinion angle (table angle: 0 = pinion tooth 0 enters contact)"),
+    VAR_BOOL(VR_START_STATIC, "start_static", CAUS_PARAMETER, start_static,
+        "Start from the static deflection under T_L (else undeformed)"),
+    VAR_REAL(VR_X_P0, "x_p0", "m", CAUS_PARAMETER, x_p0, -0.01, 0.01, 0,
+        "Initial offset of x_p added to the start state (free-response tests)"),
+    VAR_REAL(VR_Y_P0, "y_p0", "m", CAUS_PARAMETER, y_p0, -0.01, 0.01, 0,
+        "Initial offset of y_p added to the start state"),
+    VAR_REAL(VR_X_G0, "x_g0", "m", CAUS_PARAMETER, x_g0, -0.01, 0.01, 0,
+        "Initial offset of x_g added to the start state"),
+    VAR_REAL(VR_Y_G0, "y_g0", "m", CAUS_PARAMETER, y_g0, -0.01, 0.01, 0,
+        "Initial offset of y_g added to the start state"),
+    VAR_INT(VR_N_SUBSTEPS, "n_substeps", CAUS_PARAMETER, n_substeps, 1, 1000000,
+        "Internal RK4 steps per communication step"),
+    VAR_STRING(VR_STIFFNESS_TABLE, "stiffness_table", CAUS_PARAMETER, STR_STIFFNESS_TABLE,
+        "Mesh stiffness table: a path or a file name in the FMU's resources/; several candidates separated by ';', the first that exists is used"),
+    VAR_REAL(VR_T_E, "T_e", "N.m", CAUS_INPUT, T_e, -1e7, 1e7, 0,
+        "Motor electromagnetic torque from the electrical FMU (held over a communication step)"),
+    VAR_OUTPUT(VR_W_M, "w_m", "rad/s", w_m,
+        "Motor rotor speed (to the electrical FMU)"),
+    VAR_OUTPUT(VR_THETA_M, "theta_m", "rad", theta_m,
+        "Motor rotor angle"),
+    VAR_OUTPUT(VR_Y_P, "y_p", "m", y_p,
+        "Pinion bearing displacement along the line of action (reference vibration channel)"),
+    VAR_OUTPUT(VR_Y_G, "y_g", "m", y_g,
+        "Gear bearing displacement along the line of action"),
+    VAR_OUTPUT(VR_X_P, "x_p", "m", x_p,
+        "Pinion bearing displacement off the line of action"),
+    VAR_OUTPUT(VR_X_G, "x_g", "m", x_g,
+        "Gear bearing displacement off the line of action"),
+    VAR_OUTPUT(VR_A_YP, "a_yp", "m/s2", a_yp,
+        "Pinion acceleration along y (accelerometer)"),
+    VAR_OUTPUT(VR_THETA_P, "theta_p", "rad", theta_p,
+        "Pinion angle (table angle; tachometer for TSA)"),
+    VAR_OUTPUT(VR_THETA_G, "theta_g", "rad", theta_g,
+        "Gear angle"),
+    VAR_OUTPUT(VR_W_P, "w_p", "rad/s", w_p,
+        "Pinion speed"),
+    VAR_OUTPUT(VR_W_G, "w_g", "rad/s", w_g,
+        "Gear speed"),
+    VAR_OUTPUT(VR_N_MESH, "N_mesh", "N", N_mesh,
+        "Dynamic mesh force along the line of action"),
+    VAR_OUTPUT(VR_K_MESH, "K_mesh", "N/m", K_mesh,
+        "Current mesh stiffness K(theta_p)"),
+    VAR_OUTPUT(VR_DELTA, "delta", "m", delta,
+        "Mesh deflection y_p - y_g + r_bp theta_p - r_bg theta_g"),
+    VAR_OUTPUT(VR_F_FRIC, "F_fric", "N", F_fric,
+        "Total sliding friction force along x (on the gear; the pinion gets -F_fric)"),
+    VAR_OUTPUT(VR_T_SHAFT, "T_shaft", "N.m", T_shaft,
+        "Torque in the motor-pinion shaft"),
+    VAR_OUTPUT(VR_E_TE, "E_Te", "J", E_Te,
+        "Input work of T_e on the motor rotor, integral of T_e w_m"),
+    VAR_OUTPUT(VR_E_LOAD, "E_load", "J", E_load,
+        "Work done against the load, integral of T_L w_g"),
+    VAR_OUTPUT(VR_E_BEARING, "E_bearing", "J", E_bearing,
+        "Energy dissipated in the bearing dampers"),
+    VAR_OUTPUT(VR_E_MESH_DAMP, "E_mesh_damp", "J", E_mesh_damp,
+        "Energy dissipated by the mesh damping (and the no-tension clamp)"),
+    VAR_OUTPUT(VR_E_SHAFT_DAMP, "E_shaft_damp", "J", E_shaft_damp,
+        "Energy dissipated in the shaft damping C_t"),
+    VAR_OUTPUT(VR_E_VISC, "E_visc", "J", E_visc,
+        "Energy dissipated by the viscous losses B_v, B_p, B_g"),
+    VAR_OUTPUT(VR_E_FRIC, "E_fric", "J", E_fric,
+        "Energy dissipated by sliding friction"),
+    VAR_OUTPUT(VR_W_PARAM, "W_param", "J", W_param,
+        "Work done by the time-varying mesh stiffness, integral of 1/2 dK/dt d_e^2"),
+    VAR_OUTPUT(VR_E_KIN, "E_kin", "J", E_kin,
+        "Kinetic energy"),
+    VAR_OUTPUT(VR_E_POT, "E_pot", "J", E_pot,
+        "Potential energy of bearings, shaft and mesh"),
+    VAR_OUTPUT(VR_E_BALANCE, "E_balance", "J", E_balance,
+        "Residual of the energy balance (0 up to the integration error)"),
+    VAR_CALCULATED(VR_R_BP, "r_bp", "m", r_bp,
+        "Pinion base radius m Z_p cos(alpha)/2"),
+    VAR_CALCULATED(VR_R_BG, "r_bg", "m", r_bg,
+        "Gear base radius m Z_g cos(alpha)/2"),
+    VAR_CALCULATED(VR_K_MESH_MEAN, "k_mesh_mean", "N/m", k_mesh_mean,
+        "Mean mesh stiffness of the table"),
+    VAR_CALCULATED(VR_CRACK_LEVEL, "crack_level", "%", crack_level,
+        "Crack level recorded in the table header"),
 };
 const size_t MODEL_N_VARIABLES = sizeof MODEL_VARIABLES / sizeof MODEL_VARIABLES[0];
 
 enum { S_XP, S_YP, S_XG, S_YG, S_THM, S_THP, S_THG, S_VXP, S_VYP, S_VXG, S_VYG, S_WM, S_WP, S_WG,
        S_ETE, S_ELOAD, S_EBEAR, S_EMESH, S_ESHAFT, S_EVISC, S_EFRIC, S_WPARAM };
 
-static const char *const STATE_NAMES[GP_N_STATES] = {
+const char *const MODEL_STATE_NAMES[MODEL_N_STATES] = {
     "x_p", "y_p", "x_g", "y_g", "theta_m", "theta_p", "theta_g", "der(x_p)", "der(y_p)", "der(x_g)", "der(y_g)",
     "w_m", "w_p", "w_g", "E_Te", "E_load", "E_bearing", "E_mesh_damp", "E_shaft_damp", "E_visc", "E_fric",
     "W_param"};
@@ -412,7 +481,7 @@ fmi2Status model_initialize(ModelInstance *m) {
     d->crack_level = T->crack_level;
     s = initial_state(m, T);
     if (s != fmi2OK) return s;
-    if (layer_check_finite(m, d->x, GP_N_STATES, STATE_NAMES, m->time) != fmi2OK) return fmi2Error;
+    if (layer_check_finite(m, d->x, GP_N_STATES, MODEL_STATE_NAMES, m->time) != fmi2OK) return fmi2Error;
     d->E_stored0 = 0.0;
     update_outputs(d, T);
     d->E_stored0 = d->E_kin + d->E_pot;
@@ -422,22 +491,16 @@ fmi2Status model_initialize(ModelInstance *m) {
 
 /* ------------------------------------------------------------------ step */
 
-/* Classical 4th-order Runge-Kutta (Hairer, Norsett & Wanner, Solving ODEs I, II.1) at step h, with the
- * input T_e held constant over the step. No allocation, no file access. */
-fmi2Status model_step(ModelInstance *m, double t, double h) {
-    ModelData *d = &m->data;
-    const CemgTable *T = (const CemgTable *)m->resource;
-    double k1[GP_N_STATES], k2[GP_N_STATES], k3[GP_N_STATES], k4[GP_N_STATES], xs[GP_N_STATES];
+/* The layer's RK4 (fmu/common) integrates these, with the input T_e held over the communication step. */
+void model_derivatives(const ModelInstance *m, double t, const double *x, double *dx) {
     MeshState ms;
-    rhs(d, T, d->x, k1, &ms);
-    for (int j = 0; j < GP_N_STATES; j++) xs[j] = d->x[j] + 0.5 * h * k1[j];
-    rhs(d, T, xs, k2, &ms);
-    for (int j = 0; j < GP_N_STATES; j++) xs[j] = d->x[j] + 0.5 * h * k2[j];
-    rhs(d, T, xs, k3, &ms);
-    for (int j = 0; j < GP_N_STATES; j++) xs[j] = d->x[j] + h * k3[j];
-    rhs(d, T, xs, k4, &ms);
-    for (int j = 0; j < GP_N_STATES; j++) d->x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-    if (layer_check_finite(m, d->x, GP_N_STATES, STATE_NAMES, t + h) != fmi2OK) return fmi2Error;
-    update_outputs(d, T);
-    return fmi2OK;
+    (void)t;
+    rhs(&m->data, (const CemgTable *)m->resource, x, dx, &ms);
 }
+
+void model_update_outputs(ModelInstance *m, double t) {
+    (void)t;
+    update_outputs(&m->data, (const CemgTable *)m->resource);
+}
+
+const ModelStepLimit MODEL_STEP_LIMIT = NULL;

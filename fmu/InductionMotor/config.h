@@ -3,10 +3,11 @@
 #define CEMG_INDUCTION_MOTOR_CONFIG_H
 
 #define MODEL_NAME "InductionMotor"
+#define MODEL_DESCRIPTION "Three-phase squirrel-cage induction motor in natural abc coordinates (3 stator + 3 rotor windings, rotor-angle-dependent inductances, torque from the co-energy); Krause, Analysis of Electric Machinery, ch. 6"
 #define MODEL_GUID "{9f47c214-e1ad-4cd5-a015-e0737818ffc6}"
 #define N_STRINGS 0
 
-/* Value references (modelDescription.xml uses the same numbers). */
+/* Value references (the generated modelDescription.xml takes them from the variable table). */
 enum {
     VR_V_LL = 1, VR_F_S = 2, VR_P = 3, VR_R_S = 4, VR_R_R = 5, VR_L_LS = 6, VR_L_LR = 7, VR_L_M = 8,
     VR_N_SUBSTEPS = 9,
@@ -16,6 +17,7 @@ enum {
 };
 
 #define IM_N_STATES 10   /* lambda_as, lambda_bs, lambda_cs, lambda_ar, lambda_br, lambda_cr, theta_m, E_in, E_cu, E_mech */
+#define MODEL_N_STATES IM_N_STATES
 
 typedef struct {
     /* parameters */

@@ -33,33 +33,56 @@
 
 
 const VarInfo MODEL_VARIABLES[] = {
-    VAR_REAL(VR_V_LL, "V_ll", "V", CAUS_PARAMETER, V_ll, 0, 1e5, 0),
-    VAR_REAL(VR_F_S, "f_s", "Hz", CAUS_PARAMETER, f_s, 0, 1e4, 0),
-    VAR_INT(VR_P, "P", CAUS_PARAMETER, P, 2, 200),
-    VAR_REAL(VR_R_S, "R_s", "ohm", CAUS_PARAMETER, R_s, 0, 1e6, 0),
-    VAR_REAL(VR_R_R, "R_r", "ohm", CAUS_PARAMETER, R_r, 0, 1e6, 0),
-    VAR_REAL(VR_L_LS, "L_ls", "H", CAUS_PARAMETER, L_ls, 0, 1e3, RANGE_MIN_OPEN),
-    VAR_REAL(VR_L_LR, "L_lr", "H", CAUS_PARAMETER, L_lr, 0, 1e3, RANGE_MIN_OPEN),
-    VAR_REAL(VR_L_M, "L_m", "H", CAUS_PARAMETER, L_m, 0, 1e3, RANGE_MIN_OPEN),
-    VAR_INT(VR_N_SUBSTEPS, "n_substeps", CAUS_PARAMETER, n_substeps, 1, 1000000),
-    VAR_REAL(VR_W_M, "w_m", "rad/s", CAUS_INPUT, w_m, -1e5, 1e5, 0),
-    VAR_OUTPUT(VR_T_E, "T_e", "N.m", T_e),
-    VAR_OUTPUT(VR_I_AS, "i_as", "A", i[0]),
-    VAR_OUTPUT(VR_I_BS, "i_bs", "A", i[1]),
-    VAR_OUTPUT(VR_I_CS, "i_cs", "A", i[2]),
-    VAR_OUTPUT(VR_I_AR, "i_ar", "A", i[3]),
-    VAR_OUTPUT(VR_I_BR, "i_br", "A", i[4]),
-    VAR_OUTPUT(VR_I_CR, "i_cr", "A", i[5]),
-    VAR_OUTPUT(VR_THETA_M, "theta_m", "rad", theta_m),
-    VAR_OUTPUT(VR_P_IN, "P_in", "W", P_in),
-    VAR_OUTPUT(VR_E_IN, "E_in", "J", E_in),
-    VAR_OUTPUT(VR_E_CU, "E_cu", "J", E_cu),
-    VAR_OUTPUT(VR_E_MECH, "E_mech", "J", E_mech),
-    VAR_OUTPUT(VR_W_MAG, "W_mag", "J", W_mag),
+    VAR_REAL(VR_V_LL, "V_ll", "V", CAUS_PARAMETER, V_ll, 0, 1e5, 0,
+        "Line-to-line RMS supply voltage"),
+    VAR_REAL(VR_F_S, "f_s", "Hz", CAUS_PARAMETER, f_s, 0, 1e4, 0,
+        "Supply frequency"),
+    VAR_INT(VR_P, "P", CAUS_PARAMETER, P, 2, 200,
+        "Number of poles (even)"),
+    VAR_REAL(VR_R_S, "R_s", "ohm", CAUS_PARAMETER, R_s, 0, 1e6, 0,
+        "Stator phase resistance"),
+    VAR_REAL(VR_R_R, "R_r", "ohm", CAUS_PARAMETER, R_r, 0, 1e6, 0,
+        "Rotor phase resistance referred to the stator"),
+    VAR_REAL(VR_L_LS, "L_ls", "H", CAUS_PARAMETER, L_ls, 0, 1e3, RANGE_MIN_OPEN,
+        "Stator leakage inductance (> 0)"),
+    VAR_REAL(VR_L_LR, "L_lr", "H", CAUS_PARAMETER, L_lr, 0, 1e3, RANGE_MIN_OPEN,
+        "Rotor leakage inductance referred to the stator (> 0)"),
+    VAR_REAL(VR_L_M, "L_m", "H", CAUS_PARAMETER, L_m, 0, 1e3, RANGE_MIN_OPEN,
+        "Per-phase magnetising inductance of the equivalent circuit; L_ms = (2/3) L_m (> 0)"),
+    VAR_INT(VR_N_SUBSTEPS, "n_substeps", CAUS_PARAMETER, n_substeps, 1, 1000000,
+        "Internal RK4 steps per communication step"),
+    VAR_REAL(VR_W_M, "w_m", "rad/s", CAUS_INPUT, w_m, -1e5, 1e5, 0,
+        "Mechanical rotor speed (held constant over a communication step)"),
+    VAR_OUTPUT(VR_T_E, "T_e", "N.m", T_e,
+        "Electromagnetic torque on the rotor"),
+    VAR_OUTPUT(VR_I_AS, "i_as", "A", i[0],
+        "Stator current, phase a"),
+    VAR_OUTPUT(VR_I_BS, "i_bs", "A", i[1],
+        "Stator current, phase b"),
+    VAR_OUTPUT(VR_I_CS, "i_cs", "A", i[2],
+        "Stator current, phase c"),
+    VAR_OUTPUT(VR_I_AR, "i_ar", "A", i[3],
+        "Rotor current referred to the stator, phase a"),
+    VAR_OUTPUT(VR_I_BR, "i_br", "A", i[4],
+        "Rotor current referred to the stator, phase b"),
+    VAR_OUTPUT(VR_I_CR, "i_cr", "A", i[5],
+        "Rotor current referred to the stator, phase c"),
+    VAR_OUTPUT(VR_THETA_M, "theta_m", "rad", theta_m,
+        "Mechanical rotor angle integrated from w_m"),
+    VAR_OUTPUT(VR_P_IN, "P_in", "W", P_in,
+        "Instantaneous electrical input power v_s . i_s"),
+    VAR_OUTPUT(VR_E_IN, "E_in", "J", E_in,
+        "Electrical input energy since initialisation (integral of P_in)"),
+    VAR_OUTPUT(VR_E_CU, "E_cu", "J", E_cu,
+        "Winding (copper) losses since initialisation"),
+    VAR_OUTPUT(VR_E_MECH, "E_mech", "J", E_mech,
+        "Mechanical work delivered, integral of T_e w_m"),
+    VAR_OUTPUT(VR_W_MAG, "W_mag", "J", W_mag,
+        "Magnetic field energy 1/2 i^T L i"),
 };
 const size_t MODEL_N_VARIABLES = sizeof MODEL_VARIABLES / sizeof MODEL_VARIABLES[0];
 
-static const char *const STATE_NAMES[IM_N_STATES] = {
+const char *const MODEL_STATE_NAMES[MODEL_N_STATES] = {
     "lambda_as", "lambda_bs", "lambda_cs", "lambda_ar", "lambda_br", "lambda_cr", "theta_m", "E_in", "E_cu", "E_mech"};
 
 /* Default machine: 4-pole, 400 V, 50 Hz, 5 hp cage machine (the MATLAB/Simscape "5 HP 400 V 50 Hz"
@@ -197,20 +220,12 @@ fmi2Status model_initialize(ModelInstance *m) {
     return fmi2OK;
 }
 
-/* Classical 4th-order Runge-Kutta (Hairer, Norsett & Wanner, Solving ODEs I, II.1) at step h. */
-fmi2Status model_step(ModelInstance *m, double t, double h) {
-    ModelData *d = &m->data;
-    double k1[IM_N_STATES], k2[IM_N_STATES], k3[IM_N_STATES], k4[IM_N_STATES], xs[IM_N_STATES];
+/* The layer's RK4 (fmu/common) integrates these; the input w_m is held over the communication step. */
+void model_derivatives(const ModelInstance *m, double t, const double *x, double *dx) {
     Algebraic a;
-    rhs(d, t, d->x, k1, &a);
-    for (int j = 0; j < IM_N_STATES; j++) xs[j] = d->x[j] + 0.5 * h * k1[j];
-    rhs(d, t + 0.5 * h, xs, k2, &a);
-    for (int j = 0; j < IM_N_STATES; j++) xs[j] = d->x[j] + 0.5 * h * k2[j];
-    rhs(d, t + 0.5 * h, xs, k3, &a);
-    for (int j = 0; j < IM_N_STATES; j++) xs[j] = d->x[j] + h * k3[j];
-    rhs(d, t + h, xs, k4, &a);
-    for (int j = 0; j < IM_N_STATES; j++) d->x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-    if (layer_check_finite(m, d->x, IM_N_STATES, STATE_NAMES, t + h) != fmi2OK) return fmi2Error;
-    update_outputs(d, t + h);
-    return fmi2OK;
+    rhs(&m->data, t, x, dx, &a);
 }
+
+void model_update_outputs(ModelInstance *m, double t) { update_outputs(&m->data, t); }
+
+const ModelStepLimit MODEL_STEP_LIMIT = NULL; /* the right-hand side is smooth: no step is cut */

@@ -130,6 +130,10 @@ static int may_set(ModelInstance *m, const char *fn, const VarInfo *v) {
         fail(m, "%s: '%s' is an output; outputs cannot be set", fn, v->name);
         return 0;
     }
+    if (v->causality == CAUS_CALCULATED_PARAMETER) {
+        fail(m, "%s: '%s' is a calculated parameter (computed at initialisation); it cannot be set", fn, v->name);
+        return 0;
+    }
     if (v->causality == CAUS_PARAMETER && !(m->state & (ST_INSTANTIATED | ST_INITIALIZATION_MODE))) {
         fail(m, "%s: parameter '%s' is fixed; it can be set only before fmi2ExitInitializationMode "
                 "(state is %s)", fn, v->name, state_name(m->state));
@@ -509,6 +513,94 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     return fail(m, "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative = false)");
 }
 
+/* ------------------------------------------------------------------ fixed-step integrator */
+
+/* One classical RK4 step (Hairer, Norsett & Wanner, Solving ODEs I, II.1, table 1.2) of x from t by h. */
+static void rk4_step(const ModelInstance *m, double t, double h, double *x) {
+    double k1[MODEL_N_STATES], k2[MODEL_N_STATES], k3[MODEL_N_STATES], k4[MODEL_N_STATES], xs[MODEL_N_STATES];
+    model_derivatives(m, t, x, k1);
+    for (int j = 0; j < MODEL_N_STATES; j++) xs[j] = x[j] + 0.5 * h * k1[j];
+    model_derivatives(m, t + 0.5 * h, xs, k2);
+    for (int j = 0; j < MODEL_N_STATES; j++) xs[j] = x[j] + 0.5 * h * k2[j];
+    model_derivatives(m, t + 0.5 * h, xs, k3);
+    for (int j = 0; j < MODEL_N_STATES; j++) xs[j] = x[j] + h * k3[j];
+    model_derivatives(m, t + h, xs, k4);
+    for (int j = 0; j < MODEL_N_STATES; j++) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+}
+
+/* A cut shorter than this fraction of the internal step is not taken: the rest of the step is (a
+ * discontinuity that close to the end of a step is met by the next one). */
+#define MIN_CUT_FRACTION 1e-9
+
+fmi2Status layer_fixed_step(ModelInstance *m, double t, double h) {
+    double *x = m->data.x;
+    const int n = m->data.n_substeps;
+    const double hi = h / n;
+    double t_end = t;
+    for (int k = 0; k < n; k++) {
+        /* internal times t + k*hi: an integer count times the step, never an accumulated sum */
+        const double ts = t + k * hi;
+        double done = 0.0;
+        while (done < hi) {
+            double rest = hi - done, hs = rest;
+            if (MODEL_STEP_LIMIT) {
+                hs = MODEL_STEP_LIMIT(m, ts + done, x, rest);
+                if (!(hs > MIN_CUT_FRACTION * hi) || hs > rest || rest - hs < MIN_CUT_FRACTION * hi) hs = rest;
+            }
+            rk4_step(m, ts + done, hs, x);
+            done = (hs == rest) ? hi : done + hs;
+        }
+        t_end = ts + hi;
+        if (layer_check_finite(m, x, MODEL_N_STATES, MODEL_STATE_NAMES, t_end) != fmi2OK) return fmi2Error;
+    }
+    model_update_outputs(m, t_end);
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ the interface, for the build */
+
+size_t layer_describe_model(const char **name, const char **guid, const char **description) {
+    if (name) *name = MODEL_NAME;
+    if (guid) *guid = MODEL_GUID;
+    if (description) *description = MODEL_DESCRIPTION;
+    return MODEL_N_VARIABLES;
+}
+
+static void *describe_calloc(size_t n, size_t size) { return calloc(n, size); }
+
+int layer_describe_variable(size_t i, LayerVarDescription *out) {
+    /* one instance with the start values, kept for the life of the process (a build tool's) */
+    static ModelInstance *defaults = NULL;
+    if (i >= MODEL_N_VARIABLES || !out) return 0;
+    if (!defaults) {
+        defaults = (ModelInstance *)calloc(1, sizeof(ModelInstance));
+        if (!defaults) return 0;
+        defaults->cb.allocateMemory = describe_calloc;
+        defaults->cb.freeMemory = free;
+        defaults->instanceName = (char *)"describe";
+        defaults->state = ST_INSTANTIATED;
+        model_set_defaults(defaults);
+    }
+    const VarInfo *v = &MODEL_VARIABLES[i];
+    memset(out, 0, sizeof *out);
+    out->vr = (unsigned)v->vr;
+    out->name = v->name;
+    out->unit = v->unit;
+    out->description = v->description;
+    out->type = (int)v->type;
+    out->causality = (int)v->causality;
+    out->min = v->min;
+    out->max = v->max;
+    out->flags = v->flags;
+    switch (v->type) {
+        case VT_REAL: out->start = *FIELD(defaults, v, double); break;
+        case VT_INTEGER:
+        case VT_BOOLEAN: out->start = (double)*FIELD(defaults, v, int); break;
+        case VT_STRING: out->start_string = defaults->strings[v->offset] ? defaults->strings[v->offset] : ""; break;
+    }
+    return 1;
+}
+
 /* ------------------------------------------------------------------ co-simulation */
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -536,16 +628,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (!isfinite(t) || fabs(t - m->time) > 1e-9 * fmax(fabs(t), h))
         return fail(m, "fmi2DoStep: currentCommunicationPoint = %.17g s does not match the FMU's time %.17g s",
                     t, m->time);
-    const int n = m->data.n_substeps;
-    const double hi = h / n;
-    for (int k = 0; k < n; k++) {
-        /* internal times t + k*hi: an integer count times the step, never an accumulated sum */
-        fmi2Status s = model_step(m, t + k * hi, hi);
-        if (s > fmi2Warning) {
-            if (m->state != ST_ERROR) fail(m, "fmi2DoStep: step from t = %.9g s failed", t + k * hi);
-            return s;
-        }
-    }
+    fmi2Status s = layer_fixed_step(m, t, h);
+    if (s > fmi2Warning) return s;
     m->time = t + h;
     return fmi2OK;
 }

@@ -5,31 +5,31 @@ model GearPair
   // geometry (checked against the stiffness table header)
   parameter Integer Z_p(min=5, max=1000) = 19 "Number of pinion teeth (checked against the stiffness table header)";
   parameter Integer Z_g(min=5, max=10000) = 48 "Number of gear teeth (checked against the stiffness table header)";
-  parameter Real module(unit="m", min=0) = 0.0032 "Module (> 0; checked against the table header)";
+  parameter Real module(unit="m", min=0, max=1) = 0.0032 "Module (> 0; checked against the table header)";
   parameter Real pressure_angle(unit="deg", min=0, max=45) = 20 "Pressure angle (checked against the table header)";
-  parameter Real face_width(unit="m", min=0) = 0.016 "Face width (> 0; checked against the table header)";
+  parameter Real face_width(unit="m", min=0, max=10) = 0.016 "Face width (> 0; checked against the table header)";
   // masses and inertias
-  parameter Real m_p(unit="kg", min=0) = 0.96 "Pinion mass with its shaft (> 0; Wu, Zuo & Parey 2008)";
-  parameter Real m_g(unit="kg", min=0) = 2.88 "Gear mass with its shaft (> 0; Wu, Zuo & Parey 2008)";
-  parameter Real I_p(unit="kg.m2", min=0) = 4.3659e-4 "Pinion polar moment of inertia (> 0; Wu, Zuo & Parey 2008)";
-  parameter Real I_g(unit="kg.m2", min=0) = 8.3602e-3 "Gear polar moment of inertia (> 0; Wu, Zuo & Parey 2008)";
-  parameter Real J_m(unit="kg.m2", min=0) = 0.0131 "Motor rotor inertia (> 0; Simscape 5 hp 400 V 50 Hz preset)";
+  parameter Real m_p(unit="kg", min=0, max=1e6) = 0.96 "Pinion mass with its shaft (> 0; Wu, Zuo & Parey 2008)";
+  parameter Real m_g(unit="kg", min=0, max=1e6) = 2.88 "Gear mass with its shaft (> 0; Wu, Zuo & Parey 2008)";
+  parameter Real I_p(unit="kg.m2", min=0, max=1e6) = 4.3659e-4 "Pinion polar moment of inertia (> 0; Wu, Zuo & Parey 2008)";
+  parameter Real I_g(unit="kg.m2", min=0, max=1e6) = 8.3602e-3 "Gear polar moment of inertia (> 0; Wu, Zuo & Parey 2008)";
+  parameter Real J_m(unit="kg.m2", min=0, max=1e6) = 0.0131 "Motor rotor inertia (> 0; Simscape 5 hp 400 V 50 Hz preset)";
   // bearings
-  parameter Real k_px(unit="N/m", min=0) = 6.56e8 "Pinion bearing stiffness along x (> 0)";
-  parameter Real k_py(unit="N/m", min=0) = 6.56e8 "Pinion bearing stiffness along y, the line of action (> 0)";
-  parameter Real k_gx(unit="N/m", min=0) = 6.56e8 "Gear bearing stiffness along x (> 0)";
-  parameter Real k_gy(unit="N/m", min=0) = 6.56e8 "Gear bearing stiffness along y (> 0)";
-  parameter Real c_px(unit="N.s/m", min=0) = 1800 "Pinion bearing damping along x";
-  parameter Real c_py(unit="N.s/m", min=0) = 1800 "Pinion bearing damping along y";
-  parameter Real c_gx(unit="N.s/m", min=0) = 1800 "Gear bearing damping along x";
-  parameter Real c_gy(unit="N.s/m", min=0) = 1800 "Gear bearing damping along y";
+  parameter Real k_px(unit="N/m", min=0, max=1e14) = 6.56e8 "Pinion bearing stiffness along x (> 0)";
+  parameter Real k_py(unit="N/m", min=0, max=1e14) = 6.56e8 "Pinion bearing stiffness along y, the line of action (> 0)";
+  parameter Real k_gx(unit="N/m", min=0, max=1e14) = 6.56e8 "Gear bearing stiffness along x (> 0)";
+  parameter Real k_gy(unit="N/m", min=0, max=1e14) = 6.56e8 "Gear bearing stiffness along y (> 0)";
+  parameter Real c_px(unit="N.s/m", min=0, max=1e12) = 1800 "Pinion bearing damping along x";
+  parameter Real c_py(unit="N.s/m", min=0, max=1e12) = 1800 "Pinion bearing damping along y";
+  parameter Real c_gx(unit="N.s/m", min=0, max=1e12) = 1800 "Gear bearing damping along x";
+  parameter Real c_gy(unit="N.s/m", min=0, max=1e12) = 1800 "Gear bearing damping along y";
   // shaft, losses, mesh
-  parameter Real K_t(unit="N.m/rad", min=0) = 1e4 "Torsional stiffness of the motor-pinion shaft (> 0)";
-  parameter Real C_t(unit="N.m.s/rad", min=0) = 10 "Torsional damping of the motor-pinion shaft";
-  parameter Real B_v(unit="N.m.s/rad", min=0) = 0.002985
+  parameter Real K_t(unit="N.m/rad", min=0, max=1e12) = 1e4 "Torsional stiffness of the motor-pinion shaft (> 0)";
+  parameter Real C_t(unit="N.m.s/rad", min=0, max=1e9) = 10 "Torsional damping of the motor-pinion shaft";
+  parameter Real B_v(unit="N.m.s/rad", min=0, max=1e6) = 0.002985
     "Viscous friction of the motor rotor (Simscape preset friction factor)";
-  parameter Real B_p(unit="N.m.s/rad", min=0) = 0 "Viscous loss of the pinion shaft";
-  parameter Real B_g(unit="N.m.s/rad", min=0) = 0 "Viscous loss of the gear shaft";
+  parameter Real B_p(unit="N.m.s/rad", min=0, max=1e6) = 0 "Viscous loss of the pinion shaft";
+  parameter Real B_g(unit="N.m.s/rad", min=0, max=1e6) = 0 "Viscous loss of the gear shaft";
   parameter Real zeta(unit="1", min=0, max=10) = 0.07 "Mesh damping ratio: C = 2 zeta sqrt(K m_p m_g/(m_p+m_g))";
   parameter Real mu(unit="1", min=0, max=1) = 0.06 "Sliding friction coefficient of the tooth flanks";
   parameter Real backlash(unit="m", min=0, max=0.1) = 1e-4
