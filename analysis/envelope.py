@@ -7,8 +7,13 @@ optionally band-pass the signal around the excited resonance, take the magnitude
 amplitude spectrum ``2 |X_k| / N`` (``|X_k| / N`` at 0 Hz and at the Nyquist frequency).
 
 Choices: the band-pass is a zero-phase Butterworth filter (``scipy.signal.sosfiltfilt``; the magnitude
-response is the square of an order-``filter_order`` Butterworth), where MATLAB uses an FIR design; no
-window is applied to the envelope (rectangular), so amplitudes of bin-centred components are exact.
+response is the square of an order-``filter_order`` Butterworth), where MATLAB uses an FIR design; by default
+no window is applied to the envelope (rectangular), so amplitudes of bin-centred components are exact.
+``window="hann"`` multiplies the envelope by a Hann window and divides by its coherent gain (sum of the
+window; Harris, "On the use of windows for harmonic analysis with the DFT", Proc. IEEE 66 (1978) 51-83):
+a line between two bins then reads at most 1.42 dB (15 %) low, and the leakage of the envelope's mismatch
+between its two ends, which puts a floor under every bin of the rectangular spectrum, falls off as the
+cube of the distance instead of linearly, so that lines far below that floor can be measured.
 """
 from __future__ import annotations
 
@@ -16,6 +21,9 @@ import numpy as np
 from scipy import signal as _sig
 
 __all__ = ["envelope", "envelope_spectrum"]
+
+
+WINDOWS = (None, "hann")
 
 
 def _checks(x, fs, band, filter_order):
@@ -55,7 +63,7 @@ def envelope(x, fs, *, band=None, filter_order=4):
     return np.abs(_sig.hilbert(a))
 
 
-def envelope_spectrum(x, fs, *, band=None, filter_order=4):
+def envelope_spectrum(x, fs, *, band=None, filter_order=4, window=None):
     """Single-sided amplitude spectrum of the mean-removed envelope.
 
     Parameters
@@ -68,15 +76,23 @@ def envelope_spectrum(x, fs, *, band=None, filter_order=4):
         Band-pass edges in Hz, ``0 < f_low < f_high < fs/2``; none by default.
     filter_order : int, default 4
         Butterworth order of the band-pass (applied forward and backward).
+    window : None or "hann", default None
+        None: rectangular; "hann": Hann window, amplitudes divided by its coherent gain.
 
     Returns
     -------
     freqs : ndarray (N//2 + 1,), Hz
     amplitude : ndarray (N//2 + 1,), units of x (peak amplitude of each envelope component)
     """
+    if window not in WINDOWS:
+        raise ValueError(f"window must be one of {WINDOWS} (got {window!r})")
     env = envelope(x, fs, band=band, filter_order=filter_order)
     env = env - env.mean()
     n = env.size
-    amp = np.abs(np.fft.rfft(env)) / n
+    if window == "hann":
+        w = np.hanning(n)
+        amp = np.abs(np.fft.rfft(env * w)) / w.sum()
+    else:
+        amp = np.abs(np.fft.rfft(env)) / n
     amp[1:(n + 1) // 2] *= 2.0
     return np.fft.rfftfreq(n, d=1.0 / float(fs)), amp

@@ -18,6 +18,7 @@ File format (plain text, so that the C reader needs nothing but ``strtod``)::
     # crack_level_percent = 0
     # n_points = 3600
     # n_pairs = 2
+    # kink_angles_rad = 0.0 0.00165 ...   (written by write_table, see kink_angles)
     # <any further "key = value" lines: model name, options, source, ...>
     # columns: theta_p_rad k_mesh_N_per_m k_1_N_per_m s_1_m k_2_N_per_m s_2_m
     0.000000000000000e+00 ...
@@ -35,6 +36,11 @@ Conventions:
   ``r_bp*tan(alpha) + s_i`` on the pinion and ``r_bg*tan(alpha) - s_i`` on the gear.
 * The geometry keys (``Z_p``, ``Z_g``, ``module_m``, ``pressure_angle_deg``, ``face_width_m``) are checked
   by the FMU against its own parameters; a mismatch is refused with an error.
+* ``kink_angles_rad`` (optional; ascending, in [0, 2*pi), space-separated) lists the grid angles at which
+  the linear interpolant of the table has a slope jump caused by a contact transition (a tooth pair
+  entering or leaving contact: the single/double-contact step of ``k_mesh``) or by a pair crossing the pitch
+  point (the sign reversal of ``s_i`` that reverses the friction): both ends of every such cell. The GearPair
+  FMU ends an RK4 step on each of them (docs/kinks.md). Readers that do not know the key skip it.
 """
 from __future__ import annotations
 
@@ -49,6 +55,7 @@ REFERENCE_DIR = Path(str(files("cemg.fmus"))) / "GearPair" / "resources"
 FORMAT_LINE = "# CEMG mesh stiffness table v1"
 GEOMETRY_KEYS = ("Z_p", "Z_g", "module_m", "pressure_angle_deg", "face_width_m", "E_Pa", "nu")
 REQUIRED_KEYS = GEOMETRY_KEYS + ("crack_level_percent", "n_points", "n_pairs")
+KINKS_KEY = "kink_angles_rad"
 
 
 @dataclass
@@ -78,6 +85,14 @@ class StiffnessTable:
     def n_pairs(self) -> int:
         return int(self.k_pairs.shape[1])
 
+    @property
+    def kink_angles(self) -> np.ndarray:
+        """The grid angles (rad) of the interpolant's kinks from contact transitions and pitch-point crossings
+        (:func:`kink_angles`), from the header when it records them, else from the columns."""
+        if KINKS_KEY in self.header:
+            return parse_angles(self.header[KINKS_KEY])
+        return kink_angles(self.k_pairs, self.s_pairs)
+
     def at(self, theta_p: np.ndarray | float) -> np.ndarray:
         """Total mesh stiffness (N/m) at pinion angle(s) ``theta_p`` (rad), linear and periodic,
         exactly as the GearPair FMU interpolates it."""
@@ -85,6 +100,28 @@ class StiffnessTable:
         x = np.append(self.theta_p, period)
         y = np.append(self.k_mesh, self.k_mesh[0])
         return np.interp(np.mod(theta_p, period), x, y)
+
+
+def kink_angles(k_pairs: np.ndarray, s_pairs: np.ndarray) -> np.ndarray:
+    """Grid angles (rad, ascending, in [0, 2 pi)) where the linear periodic interpolant of a table with the pair
+    columns ``k_pairs``, ``s_pairs`` ((n, n_pairs), N/m and m) changes slope because a pair slot enters or leaves
+    contact (``k_i > 0`` changes) or its contact point crosses the pitch point (the sign of ``s_i`` changes):
+    both ends of every cell (row j to row j + 1, periodic) in which that happens. The jump of ``k_mesh`` at a
+    single/double-contact transition (and of the friction shares at the pitch point) is spread over that one
+    cell by the interpolation, so its two ends are where the right-hand side of the GearPair is not smooth."""
+    n = k_pairs.shape[0]
+    on = k_pairs > 0
+    side = np.where(on, np.sign(s_pairs), 0.0)
+    change = np.any(on != np.roll(on, -1, axis=0), axis=1) | np.any(side != np.roll(side, -1, axis=0), axis=1)
+    cells = np.nonzero(change)[0]
+    rows = np.unique(np.concatenate([cells, (cells + 1) % n]))
+    return 2.0 * np.pi * rows / n
+
+
+def parse_angles(value) -> np.ndarray:
+    """The angles of a ``kink_angles_rad`` header value (a number or space-separated numbers), rad."""
+    text = value if isinstance(value, str) else repr(float(value))
+    return np.array([float(v) for v in text.split()], dtype=float)
 
 
 class TableNotFoundError(FileNotFoundError):
@@ -127,6 +164,7 @@ def write_table(path: str | Path, table: StiffnessTable) -> Path:
     header = dict(table.header)
     header["n_points"] = n
     header["n_pairs"] = m
+    header[KINKS_KEY] = " ".join(repr(float(a)) for a in kink_angles(table.k_pairs, table.s_pairs))
     missing = [k for k in REQUIRED_KEYS if k not in header]
     if missing:
         raise ValueError(f"{path}: header lacks the keys {missing}")

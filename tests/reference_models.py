@@ -12,6 +12,10 @@ cross-checks the C code:
   right-hand sides called together at every stage), so that the motor torque and the speed are exact
   at every stage -> the reference the co-simulation error is measured against.
 
+Both end a step on every kink angle of the stiffness table that the pinion reaches within it, as the
+GearPair FMU does with ``split_at_kinks`` (docs/kinks.md): the cut is the time to the first kink ahead at the
+current pinion speed; here by a linear scan of the kinks, where the FMU searches them by bisection.
+
 The state layouts: machine ``[lambda_as, lambda_bs, lambda_cs, lambda_ar, lambda_br, lambda_cr]`` (Wb);
 gears ``[x_p, y_p, x_g, y_g, theta_m, theta_p, theta_g, and their 7 rates]``. The electrical rotor angle
 is ``(P/2) (theta_m - theta_m(0))``: the machine FMU starts its own rotor angle at 0, and a cage rotor
@@ -88,7 +92,12 @@ class GearParams:
     start_static: bool = True
     offsets: tuple = (0.0, 0.0, 0.0, 0.0)   # x_p0, y_p0, x_g0, y_g0
     table_path: str = ""
+    split_at_kinks: bool = True
     _table: tuple | None = field(default=None, repr=False)
+
+    def kinks(self) -> np.ndarray:
+        """The kink angles (rad) of the table where the step is cut (none with split_at_kinks off)."""
+        return read_table(self.table_path).kink_angles if self.split_at_kinks else np.zeros(0)
 
     @property
     def r_bp(self) -> float:
@@ -209,9 +218,38 @@ def motor_rhs(q, t, lam, theta_e, w_m, dlam, i_out):
 
 # ------------------------------------------------------------------ integrators
 
+# a cut shorter than this fraction of the step is not taken (the FMU's layer: MIN_CUT_FRACTION)
+_MIN_CUT = 1e-9
+
 
 @njit(cache=True)
-def _gear_rk4_loop(p, K, A, B, x0, T_e, h, out):
+def _step_to_kink(kinks, theta, w, h):
+    """Length (s, <= h) of the next step from the pinion angle theta (rad) at the speed w (rad/s): the time
+    theta needs at speed w to reach the first kink angle more than 1e-6 of the step's rotation ahead."""
+    rot = abs(w) * h
+    if kinks.size == 0 or not rot > 0.0:
+        return h
+    two_pi = 2.0 * math.pi
+    u = theta - two_pi * math.floor(theta / two_pi)
+    best = np.inf
+    for k in range(kinks.size):
+        d = kinks[k] - u if w > 0.0 else u - kinks[k]
+        if d <= 1e-6 * rot:
+            d += two_pi
+        best = min(best, d)
+    return h * (best / rot) if best < rot else h
+
+
+@njit(cache=True)
+def _cut(kinks, theta, w, rest, h):
+    hs = _step_to_kink(kinks, theta, w, rest)
+    if not hs > _MIN_CUT * h or hs > rest or rest - hs < _MIN_CUT * h:
+        hs = rest
+    return hs
+
+
+@njit(cache=True)
+def _gear_rk4_loop(p, K, A, B, kinks, x0, T_e, h, out):
     n = T_e.size
     x = x0.copy()
     k1 = np.empty(14)
@@ -221,18 +259,23 @@ def _gear_rk4_loop(p, K, A, B, x0, T_e, h, out):
     xs = np.empty(14)
     for s in range(n):
         te = T_e[s]
-        gear_rhs(p, K, A, B, x, te, k1)
-        for i in range(14):
-            xs[i] = x[i] + 0.5 * h * k1[i]
-        gear_rhs(p, K, A, B, xs, te, k2)
-        for i in range(14):
-            xs[i] = x[i] + 0.5 * h * k2[i]
-        gear_rhs(p, K, A, B, xs, te, k3)
-        for i in range(14):
-            xs[i] = x[i] + h * k3[i]
-        gear_rhs(p, K, A, B, xs, te, k4)
-        for i in range(14):
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        done = 0.0
+        while done < h:
+            rest = h - done
+            hs = _cut(kinks, x[5], x[12], rest, h)
+            gear_rhs(p, K, A, B, x, te, k1)
+            for i in range(14):
+                xs[i] = x[i] + 0.5 * hs * k1[i]
+            gear_rhs(p, K, A, B, xs, te, k2)
+            for i in range(14):
+                xs[i] = x[i] + 0.5 * hs * k2[i]
+            gear_rhs(p, K, A, B, xs, te, k3)
+            for i in range(14):
+                xs[i] = x[i] + hs * k3[i]
+            gear_rhs(p, K, A, B, xs, te, k4)
+            for i in range(14):
+                x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            done = h if hs == rest else done + hs
         N, k, d = gear_rhs(p, K, A, B, x, te, k1)
         for i in range(14):
             out[s, i] = x[i]
@@ -243,7 +286,7 @@ def _gear_rk4_loop(p, K, A, B, x0, T_e, h, out):
 
 
 @njit(cache=True)
-def _coupled_rk4_loop(p, q, K, A, B, x0, h, n, t0, out):
+def _coupled_rk4_loop(p, q, K, A, B, kinks, x0, h, n, t0, out):
     x = x0.copy()
     m = x.size            # 6 flux linkages + 14 gear states
     P2 = 0.5 * q[2]
@@ -268,18 +311,24 @@ def _coupled_rk4_loop(p, q, K, A, B, x0, h, n, t0, out):
 
     for s in range(n):
         t = t0 + s * h
-        f(t, x, k1)
-        for i in range(m):
-            xs[i] = x[i] + 0.5 * h * k1[i]
-        f(t + 0.5 * h, xs, k2)
-        for i in range(m):
-            xs[i] = x[i] + 0.5 * h * k2[i]
-        f(t + 0.5 * h, xs, k3)
-        for i in range(m):
-            xs[i] = x[i] + h * k3[i]
-        f(t + h, xs, k4)
-        for i in range(m):
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        done = 0.0
+        while done < h:
+            rest = h - done
+            hs = _cut(kinks, x[6 + 5], x[6 + 12], rest, h)
+            ts = t + done
+            f(ts, x, k1)
+            for i in range(m):
+                xs[i] = x[i] + 0.5 * hs * k1[i]
+            f(ts + 0.5 * hs, xs, k2)
+            for i in range(m):
+                xs[i] = x[i] + 0.5 * hs * k2[i]
+            f(ts + 0.5 * hs, xs, k3)
+            for i in range(m):
+                xs[i] = x[i] + hs * k3[i]
+            f(ts + hs, xs, k4)
+            for i in range(m):
+                x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            done = h if hs == rest else done + hs
         te, N, k = f(t + h, x, k1)
         for i in range(m):
             out[s, i] = x[i]
@@ -330,7 +379,7 @@ def gear_rk4(gp: GearParams, T_e: np.ndarray, h: float) -> dict:
     K, A, B = gp.table()
     T_e = np.ascontiguousarray(T_e, dtype=float)
     out = np.empty((T_e.size, len(GEAR_COLUMNS)))
-    _gear_rk4_loop(gp.vector(), K, A, B, gear_initial_state(gp), T_e, float(h), out)
+    _gear_rk4_loop(gp.vector(), K, A, B, gp.kinks(), gear_initial_state(gp), T_e, float(h), out)
     return {c: out[:, i] for i, c in enumerate(GEAR_COLUMNS)}
 
 
@@ -340,7 +389,7 @@ def coupled_rk4(gp: GearParams, mp: MotorParams, n_steps: int, h: float, t0: flo
     K, A, B = gp.table()
     x0 = np.concatenate([np.zeros(6), gear_initial_state(gp)])
     out = np.empty((n_steps, x0.size + 3))
-    _coupled_rk4_loop(gp.vector(), mp.vector(), K, A, B, x0, float(h), int(n_steps), float(t0), out)
+    _coupled_rk4_loop(gp.vector(), mp.vector(), K, A, B, gp.kinks(), x0, float(h), int(n_steps), float(t0), out)
     res = {c: out[:, 6 + i] for i, c in enumerate(GEAR_COLUMNS[:14])}
     res["time"] = t0 + h * np.arange(1, n_steps + 1)
     res["T_e"], res["i_as"], res["N_mesh"] = out[:, 20], out[:, 21], out[:, 22]

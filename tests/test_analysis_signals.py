@@ -75,6 +75,28 @@ def test_envelope_spectrum_am():
     assert envelope(x, fs).shape == x.shape
 
 
+def test_envelope_spectrum_hann_window():
+    """With a Hann window a modulation line between two bins reads within 1.42 dB (15 %) of its amplitude, and a
+    line 1e-4 of a slow envelope trend, invisible under the rectangular window's leakage floor, stands out."""
+    fs = 10_000.0
+    t = np.arange(20_000) / fs
+    fm = 50.25                                    # half-way between two 0.5 Hz bins: the worst case
+    x = 2.0 * (1 + 0.4 * np.cos(2 * np.pi * fm * t)) * np.cos(2 * np.pi * 1200 * t)
+    f, a = envelope_spectrum(x, fs, window="hann")
+    k = np.argmax(a)
+    assert abs(f[k] - fm) <= 0.25 and 0.8 * 0.84 <= a[k] <= 0.8   # 1.42 dB = x 0.849
+    # a slow trend of the envelope (0.1 of the carrier over the record) and a line 1e-5 of the carrier at 30 Hz
+    y = (2.0 + 0.2 * t / t[-1] + 2e-5 * np.cos(2 * np.pi * 30 * t)) * np.cos(2 * np.pi * 1200 * t)
+    f, rect = envelope_spectrum(y, fs)
+    f, hann = envelope_spectrum(y, fs, window="hann")
+    at = np.argmin(np.abs(f - 30.0))
+    assert hann[at] == pytest.approx(2e-5, rel=0.05)
+    assert rect[at - 10] > 2e-5                  # the rectangular floor is above the line
+    assert hann[at - 10] < 0.1 * 2e-5              # the Hann floor 5 Hz away is 10x below it
+    with pytest.raises(ValueError, match="window"):
+        envelope_spectrum(y, fs, window="hamming")
+
+
 def test_envelope_bad_input():
     x = np.sin(np.arange(1000.0))
     with pytest.raises(ValueError, match="band"):

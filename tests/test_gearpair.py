@@ -97,8 +97,8 @@ def _table_text(**edits) -> str:
 
 @pytest.mark.parametrize("case, words", [
     ("first_line", ["not a CEMG mesh stiffness table"]),
-    ("columns", ["numbers, expected 6", "line 19"]),
-    ("not_number", ["is not a finite number", "line 20"]),
+    ("columns", ["numbers, expected 6", "line 20"]),
+    ("not_number", ["is not a finite number", "line 21"]),
     ("short", ["data rows, but the header says n_points = 3800"]),
     ("no_key", ["lacks the key 'n_pairs'"]),
     ("grid", ["uniform grid"]),
@@ -133,7 +133,7 @@ def test_malformed_table(inst, tmp_path, case, words):
         lines = []
     path = tmp_path / f"bad_{case}.txt"
     path.write_text("\n".join(lines) + ("\n" if lines else ""))
-    assert first_row == 18                    # the first data row is line 19
+    assert first_row == 19                    # the first data row is line 20 (after kink_angles_rad)
     _expect_init_error(inst, str(path), *words, stiffness_table=str(path))
 
 

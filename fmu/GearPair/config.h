@@ -23,7 +23,7 @@ enum {
     /* parameters: operating point and start */
     VR_T_L = 27, VR_W_M0 = 28, VR_THETA_P0 = 29, VR_START_STATIC = 30,
     VR_X_P0 = 31, VR_Y_P0 = 32, VR_X_G0 = 33, VR_Y_G0 = 34,
-    VR_N_SUBSTEPS = 35, VR_STIFFNESS_TABLE = 36,
+    VR_N_SUBSTEPS = 35, VR_STIFFNESS_TABLE = 36, VR_SPLIT_AT_KINKS = 37,
     /* input */
     VR_T_E = 100,
     /* outputs */
@@ -65,6 +65,7 @@ typedef struct {
     int start_static;           /* start from the static deflection under T_L */
     double x_p0, y_p0, x_g0, y_g0;  /* m, initial displacement offsets (free-response tests) */
     int n_substeps;             /* internal RK4 steps per communication step */
+    int split_at_kinks;         /* end an RK4 step on every kink angle of the table it crosses */
     /* input */
     double T_e;                 /* N.m, motor electromagnetic torque */
     /* states */

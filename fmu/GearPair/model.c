@@ -142,6 +142,8 @@ const VarInfo MODEL_VARIABLES[] = {
         "Initial offset of y_g added to the start state"),
     VAR_INT(VR_N_SUBSTEPS, "n_substeps", CAUS_PARAMETER, n_substeps, 1, 1000000,
         "Internal RK4 steps per communication step"),
+    VAR_BOOL(VR_SPLIT_AT_KINKS, "split_at_kinks", CAUS_PARAMETER, split_at_kinks,
+        "End an internal RK4 step on every kink angle of the stiffness table it crosses (false: fixed steps only)"),
     VAR_STRING(VR_STIFFNESS_TABLE, "stiffness_table", CAUS_PARAMETER, STR_STIFFNESS_TABLE,
         "Mesh stiffness table: a path or a file name in the FMU's resources/; several candidates separated by ';', the first that exists is used"),
     VAR_REAL(VR_T_E, "T_e", "N.m", CAUS_INPUT, T_e, -1e7, 1e7, 0,
@@ -306,6 +308,7 @@ void model_set_defaults(ModelInstance *m) {
     d->start_static = 1;
     d->x_p0 = d->y_p0 = d->x_g0 = d->y_g0 = 0.0;
     d->n_substeps = 1;
+    d->split_at_kinks = 1;
     d->T_e = 0.0;
     memset(d->x, 0, sizeof d->x);
     layer_set_string(m, STR_STIFFNESS_TABLE, "tvms_crack00.txt;square_crack00.txt");
@@ -503,4 +506,21 @@ void model_update_outputs(ModelInstance *m, double t) {
     update_outputs(&m->data, (const CemgTable *)m->resource);
 }
 
-const ModelStepLimit MODEL_STEP_LIMIT = NULL;
+/* A step that holds a kink of the interpolated table (a contact transition or a pitch-point crossing,
+ * kink_angles_rad) has an error that depends on where the kink falls in it; that position repeats at
+ * |1/h - N f_mesh| and puts a numerical line into every spectrum (docs/kinks.md). The step is therefore ended
+ * on the first kink ahead: its length is the time to reach it at the current pinion speed, theta_p(t + tau)
+ * = theta_p + w_p tau (the speed changes little within one step, so the step ends within a few 1e-8 rad of the
+ * kink; a kink closer than 1e-6 of the step's rotation counts as reached). Several kinks in one step give
+ * several cuts (the layer asks again from the end of each cut); either direction of rotation. */
+static double step_to_next_kink(const ModelInstance *m, double t, const double *x, double h) {
+    const CemgTable *T = (const CemgTable *)m->resource;
+    (void)t;
+    if (!m->data.split_at_kinks || !T || T->n_kinks == 0) return h;
+    const double w = x[S_WP], rotation = fabs(w) * h;
+    if (!(rotation > 0.0)) return h;
+    const double ahead = cemg_table_kink_ahead(T, x[S_THP], w > 0.0, 1e-6 * rotation);
+    return ahead < rotation ? h * (ahead / rotation) : h;
+}
+
+const ModelStepLimit MODEL_STEP_LIMIT = step_to_next_kink;

@@ -47,6 +47,8 @@ model GearPair
   parameter Real x_g0(unit="m", min=-0.01, max=0.01) = 0 "Initial offset of x_g added to the start state";
   parameter Real y_g0(unit="m", min=-0.01, max=0.01) = 0 "Initial offset of y_g added to the start state";
   parameter Integer n_substeps(min=1, max=1000000) = 1 "Internal RK4 steps per communication step";
+  parameter Boolean split_at_kinks = true
+    "End an internal RK4 step on every kink angle of the stiffness table it crosses (false: fixed steps only)";
   parameter String stiffness_table = "tvms_crack00.txt;square_crack00.txt"
     "Mesh stiffness table: a path or a file name in the FMU's resources/; several candidates separated by ';', the first that exists is used";
 

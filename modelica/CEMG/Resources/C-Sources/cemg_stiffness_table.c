@@ -8,7 +8,10 @@
  * level, n_points, n_pairs, material, uniform angle grid, non-negative stiffness), the per-row reduction of the
  * tooth pairs to the friction shares
  *     a = sum k_i sgn(s_i) / sum k_i,   b = sum k_i sgn(s_i) s_i / sum k_i,
- * and the linear periodic interpolation of K, a, b in the pinion angle (dK/dtheta is the slope of the cell).
+ * and the linear periodic interpolation of K, a, b in the pinion angle (dK/dtheta is the slope of the cell);
+ * the optional header key kink_angles_rad (the grid angles where the interpolant changes slope at a contact
+ * transition or a pitch-point crossing) and the search for the next of them in the direction of rotation
+ * (cemg_table_kink_ahead: the GearPair FMU ends an RK4 step there, docs/kinks.md).
  *
  * File name: one or more candidates separated by ';', the first that exists is used. Each candidate is an
  * absolute path, or a relative name looked for in the caller's directories (CemgTableEnv.dirs, in order):
@@ -61,6 +64,7 @@
 #define CEMG_N_KEYS 10
 #define CEMG_MAX_PAIRS 16
 #define CEMG_LINE_MAX 8192
+#define CEMG_KINKS_KEY "kink_angles_rad"
 
 typedef struct {
     int n;               /* number of grid points */
@@ -68,6 +72,8 @@ typedef struct {
     double inv_dth;      /* n / (2 pi) */
     double *K, *a, *b;   /* n + 1 entries each, entry n repeats entry 0 */
     double k_mean;       /* mean of K over the grid */
+    int n_kinks;         /* number of kink angles (0: the header records none) */
+    double *kinks;       /* kink angles, rad, strictly ascending in [0, 2 pi) */
     double crack_level;  /* crack_level_percent of the header */
     char path[4200];     /* the file that was read */
 } CemgTable;
@@ -92,6 +98,7 @@ static void cemg_table_release(CemgTable *T, void (*dealloc)(void *)) {
     if (T->K) dealloc(T->K);
     if (T->a) dealloc(T->a);
     if (T->b) dealloc(T->b);
+    if (T->kinks) dealloc(T->kinks);
     dealloc(T);
 }
 
@@ -110,6 +117,49 @@ static int cemg_parse_number(const char *s, double *v) {
     if (end == s) return 0;
     while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n') end++;
     return *end == '\0' && isfinite(*v);
+}
+
+/* The kink angles of a kink_angles_rad header value: count, allocate, check (strictly ascending, in
+ * [0, 2 pi)). 0 with a message in err on a problem (nothing left allocated). */
+static int cemg_parse_kinks(const CemgTableEnv *env, const char *s, double **out, int *count, char *err,
+                            size_t nerr) {
+    int n = 0;
+    char *end;
+    for (const char *p = s;;) {
+        double v = strtod(p, &end);
+        if (end == p) break;
+        (void)v;
+        n++;
+        p = end;
+    }
+    *out = NULL;
+    *count = 0;
+    if (n == 0) return 1;
+    double *k = (double *)env->alloc((size_t)n, sizeof(double));
+    if (!k) {
+        cemg_msg(err, nerr, "out of memory for %d kink angles", n);
+        return 0;
+    }
+    const char *p = s;
+    for (int i = 0; i < n; i++) {
+        k[i] = strtod(p, &end);
+        p = end;
+        if (!isfinite(k[i]) || k[i] < 0.0 || k[i] >= 2.0 * CEMG_PI || (i > 0 && !(k[i] > k[i - 1]))) {
+            cemg_msg(err, nerr, "%s: entry %d = %.17g rad must be finite, in [0, 2 pi) and above the one before it",
+                     CEMG_KINKS_KEY, i + 1, k[i]);
+            env->dealloc(k);
+            return 0;
+        }
+    }
+    while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
+    if (*p) {
+        cemg_msg(err, nerr, "%s: '%.40s' is not a number", CEMG_KINKS_KEY, p);
+        env->dealloc(k);
+        return 0;
+    }
+    *out = k;
+    *count = n;
+    return 1;
 }
 
 static int cemg_is_blank(const char *s) {
@@ -193,6 +243,8 @@ static CemgTable *cemg_table_read(const CemgTableEnv *env, const char *spec, int
     /* heap line buffer (no static data: tables may be read concurrently) */
     char *buf = (char *)env->alloc(CEMG_LINE_MAX, 1);
     CemgTable *T = NULL;
+    double *kinks = NULL;
+    int n_kinks = 0;
     double hv[CEMG_N_KEYS];
     int have[CEMG_N_KEYS] = {0};
     long lineno = 0;
@@ -202,6 +254,7 @@ static CemgTable *cemg_table_read(const CemgTableEnv *env, const char *spec, int
     do {                                                                                                        \
         cemg_msg(err, nerr, __VA_ARGS__);                                                                       \
         if (buf) env->dealloc(buf);                                                                             \
+        if (kinks) env->dealloc(kinks);                                                                         \
         fclose(f);                                                                                              \
         cemg_table_release(T, env->dealloc);                                                                    \
         return NULL;                                                                                            \
@@ -233,6 +286,14 @@ static CemgTable *cemg_table_read(const CemgTableEnv *env, const char *spec, int
             if (kl >= sizeof key) continue;
             memcpy(key, body, kl);
             key[kl] = '\0';
+            if (strcmp(key, CEMG_KINKS_KEY) == 0) {
+                char kerr[300];
+                if (kinks) env->dealloc(kinks);
+                kinks = NULL;
+                if (!cemg_parse_kinks(env, eq + 1, &kinks, &n_kinks, kerr, sizeof kerr))
+                    CEMG_FAIL("stiffness_table '%s' line %ld: %s", path, lineno, kerr);
+                continue;
+            }
             for (int k = 0; k < CEMG_N_KEYS; k++)
                 if (strcmp(key, CEMG_KEYS[k]) == 0) {
                     if (!cemg_parse_number(eq + 1, &hv[k]))
@@ -278,6 +339,9 @@ static CemgTable *cemg_table_read(const CemgTableEnv *env, const char *spec, int
             T->n_pairs = np;
             T->inv_dth = n / (2.0 * CEMG_PI);
             T->crack_level = crack;
+            T->kinks = kinks; /* the table owns them now */
+            T->n_kinks = n_kinks;
+            kinks = NULL;
             cemg_join(T->path, sizeof T->path, path, NULL, NULL);
             T->K = (double *)env->alloc((size_t)n + 1, sizeof(double));
             T->a = (double *)env->alloc((size_t)n + 1, sizeof(double));
@@ -362,6 +426,37 @@ static CEMG_INLINE void cemg_table_interp(const CemgTable *T, double theta, doub
     *dK = (k1 - k0) * T->inv_dth;
     *a = T->a[j] + f * (T->a[j + 1] - T->a[j]);
     *b = T->b[j] + f * (T->b[j + 1] - T->b[j]);
+}
+
+/* Rotation (rad, > guard) from the pinion angle theta (rad) to the first kink angle more than guard (rad)
+ * away in the direction of rotation (forward != 0: increasing angle), over the periodic revolution;
+ * HUGE_VAL when the table records no kinks. Binary search, no allocation (called in the FMU's step loop). */
+static double cemg_table_kink_ahead(const CemgTable *T, double theta, int forward, double guard) {
+    const int n = T->n_kinks;
+    const double two_pi = 2.0 * CEMG_PI;
+    if (n == 0 || !isfinite(theta)) return HUGE_VAL;
+    double u = theta - two_pi * floor(theta / two_pi);
+    if (!(u >= 0.0 && u < two_pi)) u = 0.0;
+    /* first index with kinks[i] > u (forward) or with kinks[i] >= u (backward, the one before it is below u) */
+    int lo = 0, hi = n;
+    while (lo < hi) {
+        const int mid = (lo + hi) / 2;
+        if (forward ? T->kinks[mid] > u : T->kinks[mid] >= u) hi = mid;
+        else lo = mid + 1;
+    }
+    for (int step = 0; step < n + 1; step++) {
+        double dist;
+        if (forward) {
+            const int i = lo + step;
+            dist = T->kinks[i % n] + two_pi * (double)(i / n) - u;
+        } else {
+            const int i = lo - 1 - step; /* may go below 0: wrap by whole revolutions */
+            const int wraps = i < 0 ? (-i + n - 1) / n : 0;
+            dist = u - (T->kinks[i + wraps * n] - two_pi * wraps);
+        }
+        if (dist > guard) return dist;
+    }
+    return HUGE_VAL;
 }
 
 #ifndef CEMG_TABLE_CORE_ONLY
