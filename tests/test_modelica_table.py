@@ -33,6 +33,12 @@ class Reader:
         for f in (lib.cemg_table_mean, lib.cemg_table_crack_level):
             f.restype = ctypes.c_double
             f.argtypes = [ctypes.c_void_p]
+        lib.cemg_table_n_kinks.restype = ctypes.c_int
+        lib.cemg_table_n_kinks.argtypes = [ctypes.c_void_p]
+        lib.cemg_table_kink_coordinate.restype = ctypes.c_double
+        lib.cemg_table_kink_coordinate.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.cemg_table_next_kink.restype = ctypes.c_double
+        lib.cemg_table_next_kink.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_int, ctypes.c_double]
 
     def load(self, spec, **geometry):
         g = dict(GEOMETRY, **geometry)
@@ -72,7 +78,8 @@ def test_compiles_cleanly_as_modelica_includes_it(tmp_path):
     main.write_text(f'#include "{C_SOURCE}"\n'
                     "double use(void *t) { double K, dK, a, b; cemg_stiffness_table_lookup(t, 0.1, &K, &dK, &a, &b);\n"
                     "  cemg_stiffness_table_close(cemg_stiffness_table_open(\"x\", 19, 48, 0.0032, 20, 0.016));\n"
-                    "  return K + cemg_stiffness_table_mean(t) + cemg_stiffness_table_crack_level(t); }\n")
+                    "  return K + cemg_stiffness_table_mean(t) + cemg_stiffness_table_crack_level(t)\n"
+                    "    + cemg_stiffness_table_kink_position(t, 0.1); }\n")
     subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", "-I", str(tmp_path), "-o",
                     str(tmp_path / "main.o"), str(main)], check=True, capture_output=True, text=True)
 
@@ -173,3 +180,32 @@ def test_finds_the_first_existing_candidate_and_the_project_tables(reader, tmp_p
     h, err = reader.load(f"no_such_table.txt;{path.name}")
     assert h, err
     reader.lib.cemg_table_free(h)
+
+
+def test_kink_angles_as_the_fmu_and_the_modelica_events_see_them(reader):
+    """The reader holds the table's kink angles; the next kink ahead (the FMU's step cut) is the nearest one
+    in the direction of rotation, across the revolution's end too; the kink coordinate (the Modelica state
+    events) is a whole number exactly at each kink, increasing, and one revolution further n_kinks higher."""
+    path = mt.TABLE_DIR / "tvms_crack20.txt"
+    kinks = read_table(path).kink_angles
+    h, err = reader.load(path)
+    assert h, err
+    try:
+        lib = reader.lib
+        assert lib.cemg_table_n_kinks(h) == len(kinks)
+        rng = np.random.default_rng(1)
+        two_pi = 2 * np.pi
+        for theta in np.concatenate([rng.uniform(-15, 15, 300), kinks, [two_pi - 1e-9, 0.0]]):
+            u = np.mod(theta, two_pi)
+            for forward in (1, 0):
+                d = np.mod(kinks - u, two_pi) if forward else np.mod(u - kinks, two_pi)
+                d = np.where(d <= 1e-7, d + two_pi, d)
+                assert lib.cemg_table_next_kink(h, theta, forward, 1e-7) == pytest.approx(d.min(), abs=1e-9)
+        pos = np.array([lib.cemg_table_kink_coordinate(h, th) for th in kinks])
+        np.testing.assert_allclose(pos, np.arange(len(kinks)), atol=1e-9)
+        grid = np.linspace(-7, 7, 5001)
+        coord = np.array([lib.cemg_table_kink_coordinate(h, th) for th in grid])
+        assert np.all(np.diff(coord) > 0)
+        assert lib.cemg_table_kink_coordinate(h, kinks[3] + two_pi) == pytest.approx(3 + len(kinks), abs=1e-9)
+    finally:
+        reader.lib.cemg_table_free(h)

@@ -101,7 +101,7 @@ protected
 
   MeshStiffness stiffness(
     fileName=stiffness_table, Z_p=Z_p, Z_g=Z_g, module=module, pressure_angle=pressure_angle,
-    face_width=face_width, theta_p=theta_p) "Mesh stiffness source";
+    face_width=face_width, split_at_kinks=split_at_kinks, theta_p=theta_p) "Mesh stiffness source";
 
   // start state (computed in the initialisation from the stiffness at theta_p0, as the FMU does)
   final parameter Real w_g0(unit="rad/s") = w_m0*r_bp/r_bg "Initial gear speed";
@@ -225,7 +225,7 @@ equation
     experiment(StartTime=0, StopTime=1, Interval=1e-05),
     Documentation(info="<html>
 <p>The mechanical component of the CEMG co-simulation, the same equations as <code>fmu/GearPair/model.c</code>
-(docs/architecture.md, "GearPair"). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
+(docs/architecture.md, section \"GearPair\"). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
 x is perpendicular to it. theta_p, theta_g and theta_m are positive in the running sense of each body.</p>
 <pre>
   delta = y_p - y_g + r_bp theta_p - r_bg theta_g
@@ -250,6 +250,9 @@ Relative names in <code>stiffness_table</code> are looked up in the working dire
 the viscous and friction torques at w_m0), computed from the stiffness at theta_p0. The energy outputs integrate the
 power flows; E_balance is the residual of the energy identity.</p>
 <p><code>n_substeps</code> is a parameter of the hand-written FMU's integrator, declared here only so that an FMU
-exported from this model has the same variables; it has no effect.</p>
+exported from this model has the same variables; it has no effect. <code>split_at_kinks</code> makes every crossing
+of a kink angle of the table (contact transitions and pitch point, header key kink_angles_rad) a state event of
+CEMG.MeshStiffness.TableFile, as the FMU ends an RK4 step there; CEMG.MeshStiffness.Table (rows as a matrix)
+knows no kink angles and makes no events.</p>
 </html>"));
 end GearPair;

@@ -7,6 +7,8 @@ partial model PartialMeshStiffness
   parameter Real module(unit="m") = 0.0032 "Module (checked against the table header)";
   parameter Real pressure_angle(unit="deg") = 20 "Pressure angle (checked against the table header)";
   parameter Real face_width(unit="m") = 0.016 "Face width (checked against the table header)";
+  parameter Boolean split_at_kinks = true
+    "A state event at every kink angle of the table (contact transitions, pitch point) where the source knows them";
   parameter Real k_mean(unit="N/m") "Mean mesh stiffness of the table";
   parameter Real crack_level(unit="%") "Crack level recorded in the table header";
   input Real theta_p(unit="rad") "Pinion angle (table angle)";

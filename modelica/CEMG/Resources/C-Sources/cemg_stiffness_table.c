@@ -11,7 +11,9 @@
  * and the linear periodic interpolation of K, a, b in the pinion angle (dK/dtheta is the slope of the cell);
  * the optional header key kink_angles_rad (the grid angles where the interpolant changes slope at a contact
  * transition or a pitch-point crossing) and the search for the next of them in the direction of rotation
- * (cemg_table_kink_ahead: the GearPair FMU ends an RK4 step there, docs/kinks.md).
+ * (cemg_table_kink_ahead: the GearPair FMU ends an RK4 step there, docs/kinks.md) and the kink coordinate
+ * (cemg_table_kink_position: whole numbers exactly at the kinks; Modelica's integer() of it makes every crossing
+ * a state event, so that a variable-step solver also ends a step there).
  *
  * File name: one or more candidates separated by ';', the first that exists is used. Each candidate is an
  * absolute path, or a relative name looked for in the caller's directories (CemgTableEnv.dirs, in order):
@@ -428,6 +430,7 @@ static CEMG_INLINE void cemg_table_interp(const CemgTable *T, double theta, doub
     *b = T->b[j] + f * (T->b[j + 1] - T->b[j]);
 }
 
+#if defined(CEMG_TABLE_CORE_ONLY) || defined(CEMG_STANDALONE)
 /* Rotation (rad, > guard) from the pinion angle theta (rad) to the first kink angle more than guard (rad)
  * away in the direction of rotation (forward != 0: increasing angle), over the periodic revolution;
  * HUGE_VAL when the table records no kinks. Binary search, no allocation (called in the FMU's step loop). */
@@ -457,6 +460,29 @@ static double cemg_table_kink_ahead(const CemgTable *T, double theta, int forwar
         if (dist > guard) return dist;
     }
     return HUGE_VAL;
+}
+#endif
+
+/* Kink coordinate of the pinion angle theta (rad): r n_kinks + i + (u - kink_i)/(kink_i+1 - kink_i) for theta
+ * = 2 pi r + u, kink_i <= u < kink_i+1 (periodically continued): continuous, increasing, a whole number exactly
+ * at every kink; 0 when the table records no kinks. */
+static double cemg_table_kink_position(const CemgTable *T, double theta) {
+    const int n = T->n_kinks;
+    const double two_pi = 2.0 * CEMG_PI;
+    if (n == 0 || !isfinite(theta)) return 0.0;
+    const double r = floor(theta / two_pi);
+    double u = theta - two_pi * r;
+    if (!(u >= 0.0 && u < two_pi)) u = 0.0;
+    int lo = 0, hi = n; /* first index with kinks[i] > u */
+    while (lo < hi) {
+        const int mid = (lo + hi) / 2;
+        if (T->kinks[mid] > u) hi = mid;
+        else lo = mid + 1;
+    }
+    const int i = lo - 1; /* -1: u is below the first kink, the one before is the last kink - 2 pi */
+    const double prev = i >= 0 ? T->kinks[i] : T->kinks[n - 1] - two_pi;
+    const double next = i + 1 < n ? T->kinks[i + 1] : T->kinks[0] + two_pi;
+    return r * n + i + (u - prev) / (next - prev);
 }
 
 #ifndef CEMG_TABLE_CORE_ONLY
@@ -510,6 +536,13 @@ CEMG_API void cemg_table_lookup(const CemgTable *T, double theta, double *K, dou
 }
 
 CEMG_API double cemg_table_mean(const CemgTable *T) { return T->k_mean; }
+CEMG_API double cemg_table_kink_coordinate(const CemgTable *T, double theta) { return cemg_table_kink_position(T, theta); }
+#if defined(CEMG_STANDALONE)
+CEMG_API int cemg_table_n_kinks(const CemgTable *T) { return T->n_kinks; }
+CEMG_API double cemg_table_next_kink(const CemgTable *T, double theta, int forward, double guard) {
+    return cemg_table_kink_ahead(T, theta, forward, guard);
+}
+#endif
 CEMG_API double cemg_table_crack_level(const CemgTable *T) { return T->crack_level; }
 
 #ifndef CEMG_STANDALONE
@@ -530,6 +563,10 @@ static void cemg_stiffness_table_lookup(void *table, double theta, double *K, do
 }
 
 static double cemg_stiffness_table_mean(void *table) { return cemg_table_mean((const CemgTable *)table); }
+
+static double cemg_stiffness_table_kink_position(void *table, double theta) {
+    return cemg_table_kink_coordinate((const CemgTable *)table, theta);
+}
 
 static double cemg_stiffness_table_crack_level(void *table) {
     return cemg_table_crack_level((const CemgTable *)table);
