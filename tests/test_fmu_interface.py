@@ -204,3 +204,28 @@ def test_calculated_parameters_cannot_be_set():
     finally:
         ex.close()
 
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_reference_model_defaults_are_the_fmu_start_values(model):
+    """The independent Python models of the tests (tests/reference_models.py) start from the FMU's defaults."""
+    from dataclasses import fields
+
+    from reference_models import GearParams, MotorParams
+
+    _, xml = xml_variables(model)
+    params = GearParams() if model == "GearPair" else MotorParams()
+    checked = 0
+    for f in fields(params):
+        name = f.name
+        if name not in xml or xml[name].get("causality") != "parameter":
+            continue
+        (t,) = list(xml[name])
+        start = t.get("start")
+        value = getattr(params, f.name)
+        if t.tag == "Boolean":
+            assert bool(value) == (start == "true"), name
+        else:
+            assert float(value) == float(start), f"{model}.{name}: {value} in reference_models, {start} in the FMU"
+        checked += 1
+    assert checked >= (25 if model == "GearPair" else 8)
