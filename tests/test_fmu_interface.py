@@ -229,3 +229,20 @@ def test_reference_model_defaults_are_the_fmu_start_values(model):
             assert float(value) == float(start), f"{model}.{name}: {value} in reference_models, {start} in the FMU"
         checked += 1
     assert checked >= (25 if model == "GearPair" else 8)
+
+
+def test_a_bad_variable_table_stops_the_build_with_a_message():
+    """A unit without an SI decomposition, a name or a value reference used twice: one message naming the FMU
+    and the variable (the build turns it into an FMUBuildError)."""
+    from dataclasses import replace
+
+    from cemg.fmus.model_description import Interface, Variable, check_model_variables, model_description_xml
+
+    v = Variable(vr=1, name="x", type="Real", causality="parameter", unit="m", description="", start=0.0,
+                 min=None, max=None)
+    with pytest.raises(ValueError, match=r"FMU M: variable 'y' has unit 'furlong'"):
+        model_description_xml(Interface("M", "{g}", "", (v, replace(v, vr=2, name="y", unit="furlong"))))
+    with pytest.raises(ValueError, match=r"FMU M: variable name 'x' appears twice"):
+        check_model_variables(Interface("M", "{g}", "", (v, replace(v, vr=2))))
+    with pytest.raises(ValueError, match=r"FMU M: Real value reference 1 is used by both 'x' and 'z'"):
+        check_model_variables(Interface("M", "{g}", "", (v, replace(v, name="z"))))
