@@ -3,11 +3,12 @@
 #define CEMG_GEAR_PAIR_CONFIG_H
 
 #define MODEL_NAME "GearPair"
+#define MODEL_DESCRIPTION "One-stage spur gear pair: lateral x/y of pinion and gear on bearings, torsion of motor rotor, pinion and gear, time-varying mesh stiffness from a table, mesh damping, sliding friction, contact loss (seed paper eqs. (16)-(24))"
 #define MODEL_GUID "{5b0d7e3a-7c1f-4d52-9a8e-2f6c1b9e4d17}"
 #define N_STRINGS 1
 #define STR_STIFFNESS_TABLE 0
 
-/* Value references (modelDescription.xml uses the same numbers). */
+/* Value references (the generated modelDescription.xml takes them from the variable table). */
 enum {
     /* parameters: geometry (checked against the stiffness table header) */
     VR_Z_P = 1, VR_Z_G = 2, VR_MODULE = 3, VR_PRESSURE_ANGLE = 4, VR_FACE_WIDTH = 5,
@@ -22,7 +23,7 @@ enum {
     /* parameters: operating point and start */
     VR_T_L = 27, VR_W_M0 = 28, VR_THETA_P0 = 29, VR_START_STATIC = 30,
     VR_X_P0 = 31, VR_Y_P0 = 32, VR_X_G0 = 33, VR_Y_G0 = 34,
-    VR_N_SUBSTEPS = 35, VR_STIFFNESS_TABLE = 36,
+    VR_N_SUBSTEPS = 35, VR_STIFFNESS_TABLE = 36, VR_SPLIT_AT_KINKS = 37,
     /* input */
     VR_T_E = 100,
     /* outputs */
@@ -40,6 +41,7 @@ enum {
 #define GP_N_DOF 7
 #define GP_N_ENERGY 8
 #define GP_N_STATES (2 * GP_N_DOF + GP_N_ENERGY)
+#define MODEL_N_STATES GP_N_STATES
 
 typedef struct {
     /* parameters */
@@ -63,6 +65,7 @@ typedef struct {
     int start_static;           /* start from the static deflection under T_L */
     double x_p0, y_p0, x_g0, y_g0;  /* m, initial displacement offsets (free-response tests) */
     int n_substeps;             /* internal RK4 steps per communication step */
+    int split_at_kinks;         /* end an RK4 step on every kink angle of the table it crosses */
     /* input */
     double T_e;                 /* N.m, motor electromagnetic torque */
     /* states */
