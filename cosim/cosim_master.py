@@ -1,4 +1,4 @@
-"""Fixed-step co-simulation master for FMI 2.0 co-simulation FMUs (fmpy), usable as a library and a script.
+"""Fixed-step co-simulation master for FMI 2.0 and 3.0 co-simulation FMUs (fmpy), usable as a library and a script.
 
     python cosim/cosim_master.py SCENARIO.toml [-o results.parquet]
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import platform
 import shutil
 import sys
@@ -32,12 +33,14 @@ import pandas as pd
 try:
     from cemg.cosim.results import write_results
     from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+    from cemg.cosim.units import unit_of
     from cemg.fmus import builder as fmu_build
 except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
     if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmus"):
         raise
     sys.exit(f"cosim_master: the cemg package is not installed ({_exc}); install it first: python -m pip install .")
 
+_log = logging.getLogger("cemg.cosim")
 FMI_STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
 
@@ -77,39 +80,79 @@ def resolve_fmu(sc: Scenario, alias: str) -> Path:
 
 
 class FMUUnit:
-    """One FMU instance with raw ctypes entry points and a logger that keeps its recent messages."""
+    """One FMU instance (FMI 2.0 or 3.0 co-simulation) with raw ctypes entry points of one signature for both
+    versions, ``doStep(c, t, h, flag)``, ``getReal(c, vr*, n, values*)``, ``setReal(c, vr*, n, values*)``, and a
+    logger that keeps its recent messages.
+
+    FMI 3.0 (fmpy's ``fmi3``): ``fmi3DoStep`` returns its flags through pointers and ``fmi3Get/SetFloat64``
+    take the number of values as well, so their entries are thin Python wrappers over the raw functions
+    with the flag storage allocated here once; a ``terminateSimulation`` request is reported as
+    ``fmi3Error`` so the master stops and keeps the rows logged (FMI 3.0 4.2.4: the FMU cannot go on)."""
 
     def __init__(self, alias: str, path: Path, model_description, workdir: Path):
         from fmpy import extract
-        from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-        from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
 
         self.alias, self.path, self.md = alias, path, model_description
+        self.fmi3 = model_description.fmiVersion.startswith("3.")
+        self.prefix = "fmi3" if self.fmi3 else "fmi2"
         self.vars = {v.name: v for v in model_description.modelVariables}
         self.messages = deque(maxlen=20)
         unzipdir = extract(str(path), unzipdir=str(workdir / alias))
-        self.slave = FMU2Slave(guid=model_description.guid, unzipDirectory=unzipdir,
-                               modelIdentifier=model_description.coSimulation.modelIdentifier, instanceName=alias)
 
-        def logger(env, instance, status, category, message):
-            text = (message or b"").decode("utf-8", "replace").replace("%%", "%").replace("##", "#")  # FMI 2.0.4 2.1.5 escapes
-            self.messages.append(f"[{FMI_STATUS.get(status, status)}] {text}")
+        def logger(env, *args):  # FMI 2.0: (env, instance, status, category, message); 3.0: (env, status, category, message)
+            status, message = args[-3], args[-1]
+            text = (message or b"").decode("utf-8", "replace")
+            if not self.fmi3:
+                text = text.replace("%%", "%").replace("##", "#")  # FMI 2.0.4 2.1.5 escapes
+            self.messages.append(f"[{FMI_STATUS.get(status, status).replace('fmi2', self.prefix)}] {text}")
 
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=False)
+        vp, sz = ctypes.c_void_p, ctypes.c_size_t
+        kw = dict(guid=model_description.guid, unzipDirectory=unzipdir,
+                  modelIdentifier=model_description.coSimulation.modelIdentifier, instanceName=alias)
+        if self.fmi3:
+            from fmpy.fmi3 import FMU3Slave
+
+            self.slave = FMU3Slave(**kw)
+            self.slave.instantiate(loggingOn=False, logMessage=logger)
+        else:
+            from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+            from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
+
+            self.slave = FMU2Slave(**kw)
+            self._callbacks = fmi2CallbackFunctions()
+            self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            self.slave.instantiate(callbacks=self._callbacks, loggingOn=False)
         self.component = self.slave.component
         dll = self.slave.dll
-        vp, sz = ctypes.c_void_p, ctypes.c_size_t
         # fresh function pointers (dll[name] does not touch fmpy's own), void* arguments: no conversions
-        self.doStep = dll["fmi2DoStep"]
-        self.doStep.argtypes, self.doStep.restype = [vp, ctypes.c_double, ctypes.c_double, ctypes.c_int], ctypes.c_int
-        self.getReal = dll["fmi2GetReal"]
-        self.getReal.argtypes, self.getReal.restype = [vp, vp, sz, vp], ctypes.c_int
-        self.setReal = dll["fmi2SetReal"]
-        self.setReal.argtypes, self.setReal.restype = [vp, vp, sz, vp], ctypes.c_int
+        if self.fmi3:
+            do_step, get, set_ = dll["fmi3DoStep"], dll["fmi3GetFloat64"], dll["fmi3SetFloat64"]
+            do_step.argtypes = [vp, ctypes.c_double, ctypes.c_double, ctypes.c_bool, vp, vp, vp, vp]
+            get.argtypes = set_.argtypes = [vp, vp, sz, vp, sz]
+            for f in (do_step, get, set_):
+                f.restype = ctypes.c_int
+            self._flags = (ctypes.c_bool * 3)()  # eventHandlingNeeded, terminateSimulation, earlyReturn
+            self._last_time = ctypes.c_double()
+            flags, terminate = self._flags, ctypes.addressof(self._flags)
+            a_event, a_term, a_early = terminate, terminate + 1, terminate + 2
+            a_last = ctypes.addressof(self._last_time)
+
+            def doStep(comp, t, h, no_set_prior):
+                status = do_step(comp, t, h, no_set_prior, a_event, a_term, a_early, a_last)
+                return 3 if flags[1] and status < 3 else status
+
+            self.doStep = doStep
+            self.getReal = lambda comp, vr, n, values: get(comp, vr, n, values, n)
+            self.setReal = lambda comp, vr, n, values: set_(comp, vr, n, values, n)
+        else:
+            self.doStep = dll["fmi2DoStep"]
+            self.doStep.argtypes, self.doStep.restype = [vp, ctypes.c_double, ctypes.c_double, ctypes.c_int], ctypes.c_int
+            self.getReal = dll["fmi2GetReal"]
+            self.getReal.argtypes, self.getReal.restype = [vp, vp, sz, vp], ctypes.c_int
+            self.setReal = dll["fmi2SetReal"]
+            self.setReal.argtypes, self.setReal.restype = [vp, vp, sz, vp], ctypes.c_int
 
     def vr(self, name: str) -> int:
         return self.vars[name].valueReference
@@ -125,12 +168,33 @@ class FMUUnit:
             raise CosimError(f"FMU '{self.alias}' ({self.path.name}): {what} failed ({exc}): "
                              f"{self.last_messages()}") from None
 
+    def initialize(self, start_values: dict, t0: float) -> None:
+        """From instantiated to step mode, setting each start value in the phase FMI allows, as fmpy's
+        ``simulate_fmu`` does: (FMI 2.0 ``fmi2SetupExperiment``), those ``settable_in_instantiated``,
+        ``EnterInitializationMode``, the rest (``settable_in_initialization_mode``), ``ExitInitializationMode``
+        (FMI 2.0 4.2.4 and FMI 3.0 4.2.1 state machines: e.g. an ``initial = "approx"`` value may only be set
+        before initialization mode). ``validate`` has refused any value settable in neither phase."""
+        from fmpy.simulation import settable_in_initialization_mode, settable_in_instantiated
+
+        t = self.prefix
+        if not self.fmi3:
+            self.call("fmi2SetupExperiment", self.slave.setupExperiment, None, t0)
+        pending = dict(start_values)
+        for name in [n for n in pending if settable_in_instantiated(self.vars[n])]:
+            self.set_start(name, pending.pop(name))
+        if self.fmi3:
+            self.call("fmi3EnterInitializationMode", self.slave.enterInitializationMode, None, t0)
+        else:
+            self.call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+        for name in [n for n in pending if settable_in_initialization_mode(self.vars[n])]:
+            self.set_start(name, pending.pop(name))
+        self.call(f"{t}ExitInitializationMode", self.slave.exitInitializationMode)
+
     def set_start(self, name: str, value) -> None:
-        v = self.vars[name]
-        setter = {"Real": self.slave.setReal, "Integer": self.slave.setInteger,
-                  "Boolean": self.slave.setBoolean, "String": self.slave.setString}[v.type]
-        # (fmpy's setString encodes str values itself)
-        self.call(f"setting {name} = {value!r}", setter, [v.valueReference], [value])
+        from fmpy.simulation import apply_start_values
+
+        # fmpy's own setter choice and type conversion (setReal / setFloat64 / setString ...)
+        self.call(f"setting {name} = {value!r}", apply_start_values, self.slave, self.md, {name: value})
 
     def free(self) -> None:
         try:
@@ -141,14 +205,21 @@ class FMUUnit:
 
 @dataclass
 class _Plan:
-    """Per FMU in stepping order: where its outputs go in a log row and which inputs they feed."""
+    """Per FMU in stepping order: where its outputs go in a log row and which inputs they feed.
+
+    ``affine[src][k]`` belongs to ``sets[src][k]``: None for a block of identity connections (set straight
+    from the row), else ``(factor, offset, scratch)`` float64 arrays of the block's length: the values are
+    copied from the row into ``scratch``, mapped ``scratch = factor * scratch + offset`` in place (the unit
+    conversion of ``cemg.cosim.units``) and set from ``scratch``."""
     columns: list            # qualified names of the raw log row, in order
     gets: list               # (unit, vr array, n, byte offset in row)
     sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row)]
+    affine: dict             # source alias -> [None | (factor, offset, scratch) per entry of sets]
 
 
-def _make_plan(sc: Scenario, units: dict) -> _Plan:
-    columns, gets, sets = [], [], {a: [] for a in sc.order}
+def _make_plan(sc: Scenario, units: dict, conversions: dict | None = None) -> _Plan:
+    conversions = conversions or {}
+    columns, gets, sets, affine = [], [], {a: [] for a in sc.order}, {a: [] for a in sc.order}
     offsets = {}
     for alias in sc.order:
         u = units[alias]
@@ -169,14 +240,39 @@ def _make_plan(sc: Scenario, units: dict) -> _Plan:
     for (src, tgt), (col, inputs) in offsets.items():
         vr = np.array([units[tgt].vr(n) for n in inputs], dtype=np.uint32)
         sets[src].append((units[tgt], vr, len(inputs), 8 * col))
-    return _Plan(columns, gets, sets)
+        maps = [conversions.get(f"{tgt}.{n}") for n in inputs]
+        if all(m is None or m.is_identity for m in maps):
+            affine[src].append(None)
+        else:
+            affine[src].append((np.array([m.factor if m else 1.0 for m in maps]),
+                                np.array([m.offset if m else 0.0 for m in maps]), np.zeros(len(inputs))))
+    return _Plan(columns, gets, sets, affine)
+
+
+def _setter(unit: FMUUnit, affine):
+    """The target's setReal for a block of identity connections; for a converted block (``_Plan.affine``),
+    a setReal that first maps the row's values into the block's scratch array: ``factor * x + offset``."""
+    if affine is None:
+        return unit.setReal
+    factor, offset, scratch = affine
+    set_real, memmove, multiply, add = unit.setReal, ctypes.memmove, np.multiply, np.add
+    dst, nbytes = scratch.ctypes.data, scratch.nbytes
+
+    def set_converted(comp, vr, n, values):
+        memmove(dst, values, nbytes)
+        multiply(scratch, factor, out=scratch)
+        add(scratch, offset, out=scratch)
+        return set_real(comp, vr, n, dst)
+
+    return set_converted
 
 
 def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_to: int, addr: int, stride: int):
     """Steps n in [n_from, n_to): from t0 + n*h to t0 + (n+1)*h; outputs land in the row at
     ``addr + (n - n_from)*stride`` (stride 0: a scratch row)."""
     steps = [(u.doStep, u.component, u.getReal, vr.ctypes.data if vr is not None else 0, nv, off,
-              [(tu.setReal, tu.component, tvr.ctypes.data, tn, toff, tu) for tu, tvr, tn, toff in plan.sets[u.alias]], u)
+              [(_setter(tu, aff), tu.component, tvr.ctypes.data, tn, toff, tu)
+               for (tu, tvr, tn, toff), aff in zip(plan.sets[u.alias], plan.affine[u.alias])], u)
              for (u, vr, nv, off) in plan.gets]
     row = addr
     if algorithm == "gauss-seidel":
@@ -222,8 +318,8 @@ def _exchange(plan: _Plan, addr: int, t: float) -> None:
         if s > 1:
             raise _StepFailure(u, "fmi2GetReal", t, s, -1)
     for u, vr, nv, off in plan.gets:
-        for tu, tvr, tn, toff in plan.sets[u.alias]:
-            s = tu.setReal(tu.component, tvr.ctypes.data, tn, addr + toff)
+        for (tu, tvr, tn, toff), aff in zip(plan.sets[u.alias], plan.affine[u.alias]):
+            s = _setter(tu, aff)(tu.component, tvr.ctypes.data, tn, addr + toff)
             if s > 1:
                 raise _StepFailure(tu, "fmi2SetReal", t, s, -1)
 
@@ -231,7 +327,7 @@ def _exchange(plan: _Plan, addr: int, t: float) -> None:
 def _describe(descriptions: dict, qualified: str) -> dict:
     alias, name = qualified.split(".", 1)
     v = next(v for v in descriptions[alias].modelVariables if v.name == name)
-    return {"unit": v.unit or "", "description": v.description or ""}
+    return {"unit": unit_of(v) or "", "description": v.description or ""}
 
 
 def _parameter_values(md, given: dict) -> dict:
@@ -284,11 +380,14 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
             md = read_model_description(str(path))
         except Exception as exc:
             raise sc.err(f"fmus.{alias}.fmu", f"{path} is not a readable FMU ({exc})") from None
-        if md.fmiVersion != "2.0" or md.coSimulation is None:
-            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 co-simulation FMU "
+        if not (md.fmiVersion == "2.0" or md.fmiVersion.startswith("3.")) or md.coSimulation is None:
+            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 or 3.0 co-simulation FMU "
                                               f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
         descriptions[alias] = md
-    validate(sc, descriptions)
+    conversions = validate(sc, descriptions)
+    warnings = [c.warning for c in conversions.values() if c.warning]
+    for w in warnings:
+        _log.warning("%s: %s", sc.source, w)
 
     h, t0 = sc.step_s, sc.start_time_s
     n_settle, n_log = sc.n_settle, sc.n_log
@@ -299,9 +398,14 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
         "step_s": h, "start_time_s": t0, "settle_time_s": sc.settle_time_s, "duration_s": sc.duration_s,
         "log_start_time_s": t0 + n_settle * h, "algorithm": sc.algorithm, "order": sc.order,
         "connections": [f"{s} -> {t}" for t, s in sc.connections],
+        "connection_units": {t: {"source": s, "source_unit": conversions[t].source_unit,
+                                 "target_unit": conversions[t].target_unit, "factor": conversions[t].factor,
+                                 "offset": conversions[t].offset} for t, s in sc.connections},
+        "warnings": warnings,
         "fmus": {a: {"fmu": sc.fmus[a].fmu, "file": paths[a].name, "sha256": _sha256(paths[a]),
                      "model_name": descriptions[a].modelName, "guid": descriptions[a].guid,
-                     "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs,
+                     "fmi_version": descriptions[a].fmiVersion,
+                     "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs, "start": sc.fmus[a].start,
                      "parameter_values": _parameter_values(descriptions[a], sc.fmus[a].parameters)} for a in sc.fmus},
         "columns": {q: _describe(descriptions, q) for q in sc.log},
         "labels": sc.labels,
@@ -313,13 +417,8 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
         for alias in sc.order:
             units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
         for u in units.values():
-            spec = sc.fmus[u.alias]
-            u.call("fmi2SetupExperiment", u.slave.setupExperiment, None, t0)
-            u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
-            for name, value in {**spec.parameters, **spec.inputs}.items():
-                u.set_start(name, value)
-            u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
-        plan = _make_plan(sc, units)
+            u.initialize(sc.fmus[u.alias].start_values(), t0)
+        plan = _make_plan(sc, units, conversions)
         ncol = len(plan.columns)
         log = np.full((n_log, ncol), np.nan)
         scratch = np.zeros((1, ncol))
@@ -349,8 +448,12 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                 bar.update(b - a)
         except _StepFailure as f:
             logged = max(0, f.step + 1 - n_settle)
-            failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {FMI_STATUS.get(f.status, f.status)} "
-                       f"from {f.function} at t = {f.time_s:.9g} s (step {f.step}): {f.unit.last_messages()}")
+            status, function = (FMI_STATUS.get(f.status, str(f.status)).replace("fmi2", f.unit.prefix),
+                                f.function.replace("fmi2", f.unit.prefix))
+            if f.unit.fmi3:  # the step loop names FMI 2.0 functions; the FMI 3.0 ones are Float64
+                function = function.replace("GetReal", "GetFloat64").replace("SetReal", "SetFloat64")
+            failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {status} "
+                       f"from {function} at t = {f.time_s:.9g} s (step {f.step}): {f.unit.last_messages()}")
         except KeyboardInterrupt:
             failure = "interrupted by the user (KeyboardInterrupt)"
             # the chunk in progress is lost; keep the rows of finished chunks

@@ -14,19 +14,34 @@ inputs, fixes the communication step and the windows, and lists the variables to
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
 
     [fmus.electrical]
-    fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmus) or a path to a .fmu file
+    fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmus) or a path to an FMI 2.0 or 3.0
+                             # co-simulation .fmu file
     parameters = { V_ll = 400.0, f_s = 50.0 }
-    inputs = { }             # constant values of unconnected inputs (e.g. a prescribed speed)
+    inputs = { }             # constant values of unconnected inputs (e.g. a prescribed speed), or "start"
+                             # to leave an input at its declared start value: inputs = { w_m = "start" }
+    start = { }              # start values of other variables the FMU lets one set (FMI initial = "exact"
+                             # or "approx", e.g. a state's start value)
 
     [connections]            # target = source
     "mechanical.T_e" = "electrical.T_e"
     "electrical.w_m" = "mechanical.w_m"
+    # a table overrides the source's unit (for an FMU that declares a wrong one or none), or gives the map:
+    # "mechanical.T_e" = { source = "motor.tau", unit = "N.m" }
+    # "motor.omega" = { source = "mechanical.w_m", factor = 9.549296585513721, offset = 0.0 }
 
     [log]
     variables = ["mechanical.y_p", "electrical.i_as"]
 
     [labels]                 # free key = value pairs copied into the results metadata ("labels")
     crack_percent = 0.0      # (a study's Case writes its labels here; the master only carries them)
+
+Every input of every FMU is connected, given a value in ``inputs``, or explicitly left at its start value
+(``"start"``); an input left out is an error (an unconnected input silently held at its start value is the
+commonest wiring mistake).
+
+Units (``cemg.cosim.units``): a connection between convertible units converts (rad/s -> rpm, N.mm -> N.m:
+the affine map of the FMUs' ``<UnitDefinitions>``); a unitless variable connected to a unit-bearing one
+passes its value unchanged with a warning; incompatible dimensions are an error naming both sides.
 
 Every problem is reported by ``ScenarioError`` with the file, the key and what is allowed; the checks
 that need the FMUs' model descriptions are in ``validate``.
@@ -45,7 +60,13 @@ except ModuleNotFoundError:  # Python < 3.11
 ALGORITHMS = ("gauss-seidel", "jacobi")
 SIMULATION_KEYS = {"step_s", "start_time_s", "settle_time_s", "duration_s", "algorithm", "order", "seed", "output",
                    "description"}
-FMU_KEYS = {"fmu", "parameters", "inputs"}
+FMU_KEYS = {"fmu", "parameters", "inputs", "start"}
+CONNECTION_KEYS = {"source", "unit", "factor", "offset"}
+KEEP_START = "start"  # inputs = { x = "start" }: leave input x at its declared start value
+REAL_TYPES = ("Real", "Float64")  # FMI 2.0 and FMI 3.0 names of the double type
+VALUE_TYPES = {"Real": (int, float), "Float64": (int, float), "Float32": (int, float), "Boolean": (bool,),
+               "String": (str,), **{t: (int,) for t in ("Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32",
+                                                        "UInt32", "Int64", "UInt64", "Enumeration")}}
 TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study"}
 
 
@@ -58,7 +79,12 @@ class FMUSpec:
     alias: str
     fmu: str                      # project FMU name or path to a .fmu file
     parameters: dict = field(default_factory=dict)
-    inputs: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)   # name -> constant value, or KEEP_START
+    start: dict = field(default_factory=dict)    # start values of other settable variables
+
+    def start_values(self) -> dict:
+        """Every value the master sets before the first step (inputs left at their start value excluded)."""
+        return {**self.parameters, **{k: v for k, v in self.inputs.items() if v != KEEP_START}, **self.start}
 
 
 @dataclass
@@ -79,6 +105,8 @@ class Scenario:
     output: Path | None = None
     labels: dict = field(default_factory=dict)  # [labels]: carried into the results metadata unchanged
     extra: dict = field(default_factory=dict)   # sections other stages read (e.g. [study])
+    # target -> {"unit": "N.m"} (what the source really delivers) or {"factor": F, "offset": O}
+    connection_overrides: dict = field(default_factory=dict)
 
     @property
     def n_settle(self) -> int:
@@ -128,16 +156,21 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
             raise ScenarioError(f"{source}: [{key}] unknown key(s) {sorted(unknown)}; allowed: {sorted(FMU_KEYS)}")
         if not isinstance(spec.get("fmu"), str):
             raise ScenarioError(f"{source}: [{key}] fmu must be a string: a project FMU name or a path to a .fmu file")
-        for sub in ("parameters", "inputs"):
+        for sub in ("parameters", "inputs", "start"):
             _require_table(source, f"{key}.{sub}", spec.get(sub, {}))
-        fmus[alias] = FMUSpec(alias, spec["fmu"], dict(spec.get("parameters", {})), dict(spec.get("inputs", {})))
+        fmus[alias] = FMUSpec(alias, spec["fmu"], dict(spec.get("parameters", {})), dict(spec.get("inputs", {})),
+                              dict(spec.get("start", {})))
 
     conns_doc = doc.get("connections", {})
     _require_table(source, "connections", conns_doc)
-    connections = []
+    connections, overrides = [], {}
     for target, src in conns_doc.items():
+        if isinstance(src, dict):
+            src, override = _connection_override(source, target, src)
+            overrides[target] = override
         if not isinstance(src, str):
-            raise ScenarioError(f"{source}: [connections] \"{target}\" must map to a string \"alias.variable\"")
+            raise ScenarioError(f"{source}: [connections] \"{target}\" must map to a string \"alias.variable\" "
+                                f"or a table {{ source = \"alias.variable\", unit = ... | factor = ..., offset = ... }}")
         connections.append((_qualified(source, "connections", target, fmus), _qualified(source, "connections", src, fmus)))
 
     log_doc = doc.get("log", {})
@@ -152,7 +185,7 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
         raise ScenarioError(f"{source}: [log] variables lists a variable twice")
 
     sc = Scenario(source=source, text=text, base_dir=Path(base_dir), fmus=fmus, connections=connections, log=log,
-                  extra={k: v for k, v in doc.items() if k == "study"})
+                  extra={k: v for k, v in doc.items() if k == "study"}, connection_overrides=overrides)
     labels = doc.get("labels", {})
     _require_table(source, "labels", labels)
     bad = sorted(k for k, v in labels.items() if isinstance(v, (dict, list)))
@@ -195,8 +228,11 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
     return sc
 
 
-def validate(sc: Scenario, descriptions: dict) -> None:
-    """Check a parsed scenario against the FMUs' model descriptions (alias -> fmpy ModelDescription)."""
+def validate(sc: Scenario, descriptions: dict) -> dict:
+    """Check a parsed scenario against the FMUs' model descriptions (alias -> fmpy ModelDescription, FMI 2.0
+    or 3.0); returns target -> ``units.Conversion`` for every connection, in ``sc.connections`` order."""
+    from fmpy.simulation import settable_in_initialization_mode, settable_in_instantiated
+
     vars_of = {a: {v.name: v for v in md.modelVariables} for a, md in descriptions.items()}
 
     def var(key: str, qualified: str):
@@ -215,7 +251,23 @@ def validate(sc: Scenario, descriptions: dict) -> None:
                 if v.causality != causality:
                     raise sc.err(key, f"{name} is a{'n' if v.causality[0] in 'aeiou' else ''} {v.causality} of "
                                       f"{spec.fmu!r}, not a{'n' if causality == 'input' else ''} {causality}")
-                check_value(sc, key, name, v, value)
+                if not (sub == "inputs" and value == KEEP_START):
+                    check_value(sc, key, name, v, value)
+        for name, value in spec.start.items():
+            key = f"fmus.{alias}.start"
+            v = var(key, f"{alias}.{name}")
+            if v.causality in ("parameter", "input"):
+                raise sc.err(key, f"{name} is a{'n' if v.causality == 'input' else ''} {v.causality}: give it in "
+                                  f"[fmus.{alias}.{v.causality}s]")
+            check_value(sc, key, name, v, value)
+        for name, value in spec.start_values().items():
+            # FMI 2.0 4.2.4 / FMI 3.0 4.2.1: which variables may be set before and in initialization mode
+            v = vars_of[alias][name]
+            if not (settable_in_instantiated(v) or settable_in_initialization_mode(v)):
+                raise sc.err(f"fmus.{alias}", f"{name} (causality {v.causality}, variability {v.variability}, "
+                                              f"initial {v.initial}) cannot be set by the master; FMI allows "
+                                              f"setting only non-constant variables with initial = exact or approx, "
+                                              f"and inputs")
     targets = set()
     for target, source in sc.connections:
         t, s = var("connections", target), var("connections", source)
@@ -230,33 +282,102 @@ def validate(sc: Scenario, descriptions: dict) -> None:
         if target in targets:
             raise sc.err("connections", f"input {target} is connected twice; an input takes one source")
         targets.add(target)
-        if t.type != s.type:
-            raise sc.err("connections", f"{source} ({s.type}) -> {target} ({t.type}): types differ")
-        if t.type != "Real":
-            raise sc.err("connections", f"{source} -> {target}: only Real connections are supported, got {t.type}")
-        if (t.unit or "") != (s.unit or ""):
-            raise sc.err("connections", f"{source} [{s.unit or '1'}] -> {target} [{t.unit or '1'}]: units differ")
+        if t.type not in REAL_TYPES or s.type not in REAL_TYPES:
+            raise sc.err("connections", f"{source} ({s.type}) -> {target} ({t.type}): only Real/Float64 connections "
+                                        f"are supported")
         alias, name = target.split(".", 1)
         if name in sc.fmus[alias].inputs:
             raise sc.err("connections", f"{target} is connected and also given a constant in [fmus.{alias}.inputs]")
+    for alias, md in descriptions.items():
+        for v in md.modelVariables:
+            if v.causality == "input" and f"{alias}.{v.name}" not in targets and v.name not in sc.fmus[alias].inputs:
+                raise sc.err(f"fmus.{alias}.inputs", f"input {alias}.{v.name} of FMU {sc.fmus[alias].fmu!r} is "
+                                                     f"neither connected nor given a value: connect it in "
+                                                     f"[connections], give it a value, or leave it at its start "
+                                                     f"value ({v.start}) with inputs = {{ {v.name} = \"start\" }}")
     for q in sc.log:
         v = var("log", q)
-        if v.type != "Real":
+        if v.type not in REAL_TYPES:
             raise sc.err("log", f"{q} is {v.type}; only Real variables can be logged")
+    return {target: connection_conversion(sc, descriptions, target, source) for target, source in sc.connections}
+
+
+def connection_conversion(sc: Scenario, descriptions: dict, target: str, source: str):
+    """The affine map of one connection (``cemg.cosim.units``): the scenario's factor/offset if given; else
+    from the source's unit (or the scenario's ``unit`` override of it) to the target's, by the FMUs'
+    ``<UnitDefinitions>``; a unitless side passes the value unchanged with a warning."""
+    from cemg.cosim import units
+
+    (t_alias, t_name), (s_alias, s_name) = target.split(".", 1), source.split(".", 1)
+    t = next(v for v in descriptions[t_alias].modelVariables if v.name == t_name)
+    s = next(v for v in descriptions[s_alias].modelVariables if v.name == s_name)
+    t_unit, s_unit = units.unit_of(t), units.unit_of(s)
+    override = sc.connection_overrides.get(target, {})
+    if "factor" in override:
+        return units.Conversion(override["factor"], override["offset"], s_unit or "", t_unit or "",
+                                f"{source} -> {target}: factor {override['factor']!r} and offset "
+                                f"{override['offset']!r} from the scenario replace any unit conversion")
+    tables = {a: units.unit_table(md) for a, md in descriptions.items()}
+    if "unit" in override:
+        s_unit = override["unit"]
+        found = [tables[a][s_unit] for a in [s_alias, t_alias, *tables] if s_unit in tables[a]]
+        if not found:
+            known = sorted({n for tab in tables.values() for n in tab})
+            raise sc.err("connections", f"\"{target}\": unit = {s_unit!r} is defined by none of the FMUs' "
+                                        f"<UnitDefinitions>; defined units: {known}")
+        s_def = found[0]
+    if not t_unit or not s_unit:
+        if t_unit == s_unit:
+            return units.Conversion()
+        return units.Conversion(1.0, 0.0, s_unit or "", t_unit or "",
+                                f"{source} [{s_unit or 'no unit'}] -> {target} [{t_unit or 'no unit'}]: one side "
+                                f"declares no unit; the value passes unchanged")
+    if "unit" not in override:
+        s_def = tables[s_alias].get(s_unit, units.UnitDef(s_unit, None))
+    t_def = tables[t_alias].get(t_unit, units.UnitDef(t_unit, None))
+    try:
+        return units.convert(s_def, t_def, relative=units.is_relative(s) or units.is_relative(t))
+    except units.UnitError as exc:
+        raise sc.err("connections", f"{source} [{s_unit}] -> {target} [{t_unit}]: units differ: {exc}") from None
 
 
 def check_value(sc: Scenario, key: str, name: str, v, value) -> None:
     """Type and declared range of a parameter or input value against the model description."""
-    expected = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,), "String": (str,)}[v.type]
+    expected = VALUE_TYPES.get(v.type)
+    if expected is None:
+        raise sc.err(key, f"{name} is of type {v.type}; the master sets only {sorted(VALUE_TYPES)}")
     if (isinstance(value, bool) and v.type != "Boolean") or not isinstance(value, expected):
         raise sc.err(key, f"{name} = {value!r}: {v.type} expected")
-    if v.type in ("Real", "Integer"):
+    if v.type not in ("Boolean", "String"):
         if not math.isfinite(value):
             raise sc.err(key, f"{name} = {value!r} is not finite")
         lo = float(v.min) if v.min is not None else -math.inf
         hi = float(v.max) if v.max is not None else math.inf
         if not lo <= value <= hi:
             raise sc.err(key, f"{name} = {value!r} {v.unit or ''} is out of the declared range [{lo:g}, {hi:g}]")
+
+
+def _connection_override(source: str, target: str, table: dict):
+    """``{ source = "a.x", unit = "N.m" }`` or ``{ source = "a.x", factor = F, offset = O }``."""
+    where = f"{source}: [connections] \"{target}\""
+    unknown = set(table) - CONNECTION_KEYS
+    if unknown:
+        raise ScenarioError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(CONNECTION_KEYS)}")
+    if "unit" in table and ({"factor", "offset"} & set(table)):
+        raise ScenarioError(f"{where}: give either unit (the source's real unit) or factor/offset, not both")
+    if "unit" in table:
+        if not isinstance(table["unit"], str) or not table["unit"]:
+            raise ScenarioError(f"{where}: unit must be a unit name defined in an FMU's <UnitDefinitions>")
+        return table.get("source"), {"unit": table["unit"]}
+    if "factor" not in table and "offset" not in table:
+        raise ScenarioError(f"{where}: a connection table needs unit = ... or factor = ... (and offset = ...)")
+    override = {"factor": table.get("factor", 1.0), "offset": table.get("offset", 0.0)}
+    for k, value in override.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or (k == "factor" and value == 0):
+            raise ScenarioError(f"{where}: {k} = {value!r} must be a finite number{' other than 0' if k == 'factor' else ''}")
+        override[k] = float(value)
+    return table.get("source"), override
 
 
 def _require_table(source: str, key: str, value) -> None:
