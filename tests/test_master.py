@@ -73,6 +73,14 @@ MALFORMED = [
     ("Gauss-Seidel order misses an FMU", 'order = ["a", "b"]', 'order = ["a"]', ["[simulation.order]", "every FMU"]),
     ("unknown FMU alias", '"a.y_p", "b.T_e"', '"a.y_p", "c.T_e"', ["[log]", "no FMU with alias 'c'"]),
     ("nothing logged", '"a.y_p", "b.T_e"', "", ["[log]", "empty"]),
+    ("input left unconnected", '"b.w_m" = "a.w_m"', "", ["[fmus.b.inputs]", "b.w_m", "neither connected", '"start"']),
+    ("unit override no FMU defines", '"b.w_m" = "a.w_m"', '"b.w_m" = { source = "a.w_m", unit = "furlong/fortnight" }',
+     ["[connections]", "furlong/fortnight", "rad/s"]),
+    ("unit override of the wrong dimension", '"b.w_m" = "a.w_m"', '"b.w_m" = { source = "a.w_m", unit = "N.m" }',
+     ["[connections]", "a.w_m [N.m]", "b.w_m [rad/s]", "incompatible"]),
+    ("zero factor", '"b.w_m" = "a.w_m"', '"b.w_m" = { source = "a.w_m", factor = 0 }', ["[connections]", "factor"]),
+    ("unit and factor together", '"b.w_m" = "a.w_m"', '"b.w_m" = { source = "a.w_m", unit = "rad/s", factor = 2 }',
+     ["[connections]", "not both"]),
 ]
 
 

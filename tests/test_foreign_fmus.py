@@ -1,0 +1,190 @@
+"""Other people's FMUs swapped in through a scenario, with no hand-editing of their XML: a pythonfmu motor
+(FMI 2.0, its own names, no units), the same motor from pythonfmu3 (FMI 3.0) and a C FMU written in the
+manner of the Reference-FMUs (speed in rpm, torque in N.mm, strict about when a variable may be set).
+
+Each drives the project's GearPair; at steady state the motor's mean torque must equal the gear's demand,
+which the gear reports through its own energy outputs (the work done on the load and every loss, plus
+the change of stored energy, over the angle the rotor turned), within 1 %."""
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.scenario import ScenarioError
+
+ENERGY = ["E_load", "E_bearing", "E_mesh_damp", "E_shaft_damp", "E_visc", "E_fric", "E_kin", "E_pot"]
+RPM = 2 * math.pi / 60  # rad/s per rpm (definition of the revolution per minute)
+
+
+@pytest.fixture(autouse=True)
+def _needs_gear(gear_fmu):
+    """The motors drive the project's GearPair."""
+
+
+def scenario(fmu, torque, speed, connection=None, settle=0.1, duration=0.1, log=()):
+    """GearPair driven by ``fmu``'s output ``torque``, which gets the gear's speed on its input ``speed``;
+    ``connection``: the TOML value of the torque connection (default ``"motor.<torque>"``)."""
+    logged = [f"mechanical.{v}" for v in ENERGY + ["W_param", "theta_m", "w_m"]] + [f"motor.{torque}", *log]
+    connection = connection or f'"motor.{torque}"'
+    return f"""
+[simulation]
+step_s = 1e-5
+settle_time_s = {settle}
+duration_s = {duration}
+order = ["mechanical", "motor"]
+[fmus.mechanical]
+fmu = "GearPair"
+parameters = {{ T_L = 2.825, w_m0 = 156.75 }}
+[fmus.motor]
+fmu = "{fmu}"
+[connections]
+"mechanical.T_e" = {connection}
+"motor.{speed}" = "mechanical.w_m"
+[log]
+variables = {logged!r}
+""".replace("'", '"')
+
+
+def run(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return run_scenario(path, output=tmp_path / f"{name}.parquet", progress=False)
+
+
+def gear_demand_N_m(df) -> float:
+    """Mean torque the gear pair takes from the motor shaft: (work on the load + losses + change of stored
+    energy - work of the varying mesh stiffness) / angle turned (the GearPair's energy balance)."""
+    work = sum(df[f"mechanical.{e}"].iloc[-1] - df[f"mechanical.{e}"].iloc[0] for e in ENERGY)
+    work -= df["mechanical.W_param"].iloc[-1] - df["mechanical.W_param"].iloc[0]
+    return work / (df["mechanical.theta_m"].iloc[-1] - df["mechanical.theta_m"].iloc[0])
+
+
+def mean_torque(df, column, factor=1.0):
+    """Time mean of the motor's torque over the logged window, weighted by speed as the work is."""
+    w = df["mechanical.w_m"].to_numpy()
+    return factor * float(np.sum(df[column].to_numpy()[1:] * w[1:]) / np.sum(w[1:]))
+
+
+def test_pythonfmu_motor_without_units_drives_the_gear_pair(tmp_path, foreign_fmus, caplog):
+    text = scenario(foreign_fmus["py"], "tau", "omega")
+    with caplog.at_level(logging.WARNING, logger="cemg.cosim"):
+        df = run(tmp_path, text)
+    meta = df.attrs["metadata"]
+    # unitless <-> unit-bearing connections pass unchanged, with a warning in the log and the metadata
+    assert len(meta["warnings"]) == 2 and all("no unit" in w for w in meta["warnings"])
+    assert sum("no unit" in r.getMessage() for r in caplog.records) == 2
+    assert meta["connection_units"]["mechanical.T_e"]["factor"] == 1.0
+    demand = gear_demand_N_m(df)
+    assert demand > 2.825 * 19 / 48  # at least the load torque reflected to the motor shaft
+    print(f"pythonfmu motor: mean torque {mean_torque(df, 'motor.tau'):.6f} N.m, gear demand {demand:.6f} N.m")
+    assert mean_torque(df, "motor.tau") == pytest.approx(demand, rel=0.01)
+
+
+def test_fmi3_motor_runs_coupled_and_agrees_with_its_fmi2_twin(tmp_path, foreign_fmus):
+    """pythonfmu3's FMI 3.0 motor computes the same arithmetic as the pythonfmu one: the coupled runs agree
+    bit for bit, so the FMI 3.0 path steps, sets and gets exactly as the FMI 2.0 one."""
+    df2 = run(tmp_path, scenario(foreign_fmus["py"], "tau", "omega", settle=0.02, duration=0.05), "fmi2.toml")
+    df3 = run(tmp_path, scenario(foreign_fmus["py3"], "tau", "omega", settle=0.02, duration=0.05), "fmi3.toml")
+    assert df3.attrs["metadata"]["fmus"]["motor"]["fmi_version"] == "3.0"
+    for column in df2.columns:
+        np.testing.assert_array_equal(df3[column].to_numpy(), df2[column].to_numpy(), err_msg=column)
+    assert np.ptp(df3["motor.tau"]) > 0  # the motor responds to the gear's speed ripple
+
+
+def test_c_motor_in_rpm_and_N_mm_is_converted_on_its_connections(tmp_path, foreign_fmus):
+    df = run(tmp_path, scenario(foreign_fmus["rpm"], "torque", "speed", log=("motor.speed",)))
+    meta = df.attrs["metadata"]
+    assert meta["warnings"] == []
+    speed, torque = meta["connection_units"]["motor.speed"], meta["connection_units"]["mechanical.T_e"]
+    assert (speed["source_unit"], speed["target_unit"]) == ("rad/s", "rpm")
+    assert speed["factor"] == pytest.approx(1 / RPM, rel=1e-15) and speed["offset"] == 0.0
+    assert torque["factor"] == pytest.approx(1e-3, rel=1e-15)
+    # the speed the motor received is the gear's speed in rpm, at every communication point
+    np.testing.assert_allclose(df["motor.speed"], df["mechanical.w_m"] / RPM, rtol=1e-14)
+    assert 0.99 * 1500 < df["motor.speed"].mean() < 1500  # a small slip below the synchronous 1500 rpm
+    print(f"RpmMotor: mean torque {mean_torque(df, 'motor.torque', 1e-3):.6f} N.m, gear demand "
+          f"{gear_demand_N_m(df):.6f} N.m, mean speed {df['motor.speed'].mean():.4f} rpm")
+    assert mean_torque(df, "motor.torque", 1e-3) == pytest.approx(gear_demand_N_m(df), rel=0.01)
+
+
+def test_a_declared_factor_overrides_the_units(tmp_path, foreign_fmus):
+    """factor/offset in the scenario replace the unit conversion; the same map gives the same run."""
+    kw = dict(settle=0.02, duration=0.01, log=("motor.speed",))
+    by_units = run(tmp_path, scenario(foreign_fmus["rpm"], "torque", "speed", **kw), "a.toml")
+    text = scenario(foreign_fmus["rpm"], "torque", "speed", '{ source = "motor.torque", factor = 0.001 }', **kw)
+    by_factor = run(tmp_path, text, "b.toml")
+    np.testing.assert_array_equal(by_factor["mechanical.w_m"], by_units["mechanical.w_m"])
+    assert by_factor.attrs["metadata"]["warnings"] and "replace" in by_factor.attrs["metadata"]["warnings"][0]
+    # a factor wrong by the N.mm/N.m ratio makes the motor 1000x stiffer: its slip shrinks 1000x
+    wrong = run(tmp_path, text.replace("factor = 0.001", "factor = 1.0"), "c.toml")
+    slip, wrong_slip = 1500 - by_units["motor.speed"].mean(), 1500 - wrong["motor.speed"].mean()
+    assert 0 < wrong_slip < slip / 100
+
+
+def test_start_values_are_set_in_the_phase_fmi_allows(tmp_path, foreign_fmus):
+    """RpmMotor refuses a value set in a phase FMI 2.0 forbids: ``torque`` (initial = approx) only before
+    initialization mode, parameters before or in it. The master's run equals fmpy's ``simulate_fmu``
+    (an independent master) with the same start values and constant input."""
+    from fmpy import simulate_fmu
+
+    starts = {"torque": 1500.0, "n_sync": 1000.0, "slope": 400.0, "T_lag": 0.005}
+    text = f"""
+[simulation]
+step_s = 1e-4
+duration_s = 0.02
+[fmus.motor]
+fmu = "{foreign_fmus['rpm']}"
+parameters = {{ n_sync = 1000.0, slope = 400.0, T_lag = 0.005 }}
+inputs = {{ speed = 990.0 }}
+start = {{ torque = 1500.0 }}
+[log]
+variables = ["motor.torque"]
+"""
+    df = run(tmp_path, text)
+    ref = simulate_fmu(str(foreign_fmus["rpm"]), start_time=0.0, stop_time=0.02, step_size=1e-4, output_interval=1e-4,
+                       start_values={**starts, "speed": 990.0}, output=["torque"])
+    torque = df["motor.torque"].to_numpy()
+    assert torque[0] == 1500.0  # the approx start value reached the FMU before initialization mode
+    assert torque[1] == pytest.approx(4000.0 + (1500.0 - 4000.0) * math.exp(-1e-4 / 0.005), rel=1e-14)
+    np.testing.assert_allclose(torque, ref["torque"][:len(torque)], rtol=1e-12)
+
+
+@pytest.mark.parametrize("key,value,words", [
+    ("start", "{ torque_ss = 1.0 }", ["[fmus.motor]", "torque_ss", "cannot be set", "calculated"]),
+    ("start", "{ n_sync = 1.0 }", ["[fmus.motor.start]", "n_sync", "parameter"]),
+    ("inputs", "{ }", ["[fmus.motor.inputs]", "motor.speed", "neither connected", 'speed = "start"']),
+])
+def test_values_fmi_does_not_allow_to_set_and_missing_inputs_are_refused(tmp_path, foreign_fmus, key, value, words):
+    given = "" if key == "inputs" else "inputs = { speed = 10.0 }"
+    text = f"""
+[simulation]
+step_s = 1e-4
+duration_s = 0.001
+[fmus.motor]
+fmu = "{foreign_fmus['rpm']}"
+{given}
+{key} = {value}
+[log]
+variables = ["motor.torque"]
+"""
+    with pytest.raises(ScenarioError) as info:
+        run(tmp_path, text)
+    for w in words:
+        assert w in str(info.value), f"{w!r} not in {info.value}"
+
+
+def test_input_left_at_its_start_value_on_request(tmp_path, foreign_fmus):
+    text = f"""
+[simulation]
+step_s = 1e-4
+duration_s = 0.001
+[fmus.motor]
+fmu = "{foreign_fmus['rpm']}"
+inputs = {{ speed = "start" }}
+[log]
+variables = ["motor.speed", "motor.torque"]
+"""
+    df = run(tmp_path, text)
+    assert (df["motor.speed"] == 0.0).all() and df["motor.torque"].iloc[-1] > 0  # standstill torque builds up
