@@ -2,7 +2,8 @@
 
     cemg run                 build the FMUs, run the default co-simulation and its analysis
     cemg build [NAME ...] [-o DIR]   (re)build the FMUs into the per-user cache (and copy them to DIR)
-    cemg simulate SCENARIO   run one scenario file
+    cemg simulate SCENARIO   run one scenario file (TOML) or SSP 1.0 archive (.ssp)
+    cemg ssp export SCENARIO.toml -o system.ssp   the scenario with its FMUs as an SSP 1.0 archive
     cemg stiffness           write the mesh stiffness tables (and the stiffness figure)
     cemg study               the reference study: 8 cases x 2 SNR x 2 channels x seeds
 """
@@ -29,6 +30,13 @@ def _simulate(args) -> int:
 
     argv = [args.scenario] + (["-o", args.output] if args.output else []) + (["--no-progress"] if args.no_progress else [])
     return master_main(argv)
+
+
+def _ssp_export(args) -> int:
+    from cemg.cosim.ssp import export_ssp
+
+    print(f"wrote {export_ssp(args.scenario, args.output)}")
+    return 0
 
 
 def _run(args) -> int:
@@ -68,7 +76,13 @@ def main(argv=None) -> int:
     s.add_argument("names", nargs="*", help=f"FMU names (default: all of {', '.join(MODELS)})")
     s.add_argument("-o", "--output-dir", help="also copy the archives to this folder as <Name>.fmu")
     s.set_defaults(func=_build)
-    s = sub.add_parser("simulate", help="run one scenario file (TOML)")
+    s = sub.add_parser("ssp", help="System Structure and Parameterization (SSP 1.0) files")
+    ssp_sub = s.add_subparsers(dest="ssp_command", required=True)
+    e = ssp_sub.add_parser("export", help="write a scenario and its FMUs as an SSP 1.0 archive")
+    e.add_argument("scenario", help="scenario file (TOML)")
+    e.add_argument("-o", "--output", required=True, help="the .ssp file to write")
+    e.set_defaults(func=_ssp_export)
+    s = sub.add_parser("simulate", help="run one scenario file (TOML) or SSP 1.0 archive (.ssp)")
     s.add_argument("scenario")
     s.add_argument("-o", "--output")
     s.add_argument("--no-progress", action="store_true")
@@ -79,6 +93,7 @@ def main(argv=None) -> int:
     from cemg.fmus.builder import FMUBuildError
     from cemg.cosim.scenario import ScenarioError
     from cemg.study.case import CaseError
+    from cemg.cosim.cosim_master import CosimError
 
     if getattr(args, "names", None):
         unknown = [n for n in args.names if n not in MODELS]
@@ -86,7 +101,7 @@ def main(argv=None) -> int:
             p.error(f"unknown FMU(s) {unknown}; the project's FMUs: {', '.join(MODELS)}")
     try:
         return args.func(args)
-    except (ScenarioError, FMUBuildError, CaseError) as exc:
+    except (ScenarioError, FMUBuildError, CaseError, CosimError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -358,13 +358,17 @@ def _versions() -> dict:
 
 def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
                  write: bool = True) -> pd.DataFrame:
-    """Run a scenario; returns the logged window as a DataFrame (``time`` in s, one column per logged
+    """Run a scenario (a Scenario, a TOML file or an SSP 1.0 ``.ssp`` archive, ``cemg.cosim.ssp``); returns the logged window as a DataFrame (``time`` in s, one column per logged
     variable; ``df.attrs['metadata']`` holds the metadata) and writes it to ``output`` (default: the
     scenario's ``simulation.output``, else ``results/<scenario name>.parquet``) unless ``write`` is False.
 
     An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
     ``CosimError`` naming the FMU, the time and the FMI status; bad scenarios raise ``ScenarioError``.
     """
+    if not isinstance(scenario, Scenario) and Path(scenario).suffix.lower() == ".ssp":
+        from cemg.cosim.ssp import run_ssp
+
+        return run_ssp(scenario, output=output, progress=progress, write=write)
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     out_path = Path(output) if output is not None else sc.output
     if out_path is None:
@@ -492,7 +496,7 @@ def main(argv=None) -> int:
     import argparse
 
     p = argparse.ArgumentParser(prog="cosim_master", description="Run a CEMG co-simulation scenario (TOML).")
-    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("scenario", help="scenario file (TOML) or SSP 1.0 archive (.ssp)")
     p.add_argument("-o", "--output", help="results file (Parquet); default: the scenario's simulation.output")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = p.parse_args(argv)

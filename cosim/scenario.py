@@ -102,6 +102,7 @@ class Scenario:
     algorithm: str = "gauss-seidel"
     order: list = field(default_factory=list)
     seed: int = 0
+    description: str = ""          # [simulation] description: free text
     output: Path | None = None
     labels: dict = field(default_factory=dict)  # [labels]: carried into the results metadata unchanged
     extra: dict = field(default_factory=dict)   # sections other stages read (e.g. [study])
@@ -219,6 +220,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise sc.err("simulation.seed", f"must be an integer >= 0, got {seed!r}")
     sc.seed = seed
+    description = sim.get("description", "")
+    if not isinstance(description, str):
+        raise sc.err("simulation.description", "must be a string")
+    sc.description = description
     if "output" in sim:
         if not isinstance(sim["output"], str):
             raise sc.err("simulation.output", "must be a path string")
