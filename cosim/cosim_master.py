@@ -208,9 +208,9 @@ class _Plan:
     """Per FMU in stepping order: where its outputs go in a log row and which inputs they feed.
 
     ``affine[src][k]`` belongs to ``sets[src][k]``: None for a block of identity connections (set straight
-    from the row), else ``(factor, offset, scratch)`` float64 arrays of the block's length: the values are
-    copied from the row into ``scratch``, mapped ``scratch = factor * scratch + offset`` in place (the unit
-    conversion of ``cemg.cosim.units``) and set from ``scratch``."""
+    from the row), else ``(factor, offset, scratch)`` float64 arrays of the block's length: the block's
+    values are mapped from the row into ``scratch = factor * row_values + offset`` (the unit conversion of
+    ``cemg.cosim.units``) and set from ``scratch``; the row keeps the source's own values."""
     columns: list            # qualified names of the raw log row, in order
     gets: list               # (unit, vr array, n, byte offset in row)
     sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row)]
@@ -251,18 +251,26 @@ def _make_plan(sc: Scenario, units: dict, conversions: dict | None = None) -> _P
 
 def _setter(unit: FMUUnit, affine):
     """The target's setReal for a block of identity connections; for a converted block (``_Plan.affine``),
-    a setReal that first maps the row's values into the block's scratch array: ``factor * x + offset``."""
+    a setReal that first maps the row's values into the block's scratch array, ``factor * x + offset``
+    (Python floats through a ctypes view of the scratch: no array is made per step)."""
     if affine is None:
         return unit.setReal
     factor, offset, scratch = affine
-    set_real, memmove, multiply, add = unit.setReal, ctypes.memmove, np.multiply, np.add
-    dst, nbytes = scratch.ctypes.data, scratch.nbytes
+    out = (ctypes.c_double * len(scratch)).from_address(scratch.ctypes.data)
+    maps = [(i, 8 * i, float(f), float(o)) for i, (f, o) in enumerate(zip(factor, offset))]
+    set_real, read, dst = unit.setReal, ctypes.c_double.from_address, scratch.ctypes.data
 
-    def set_converted(comp, vr, n, values):
-        memmove(dst, values, nbytes)
-        multiply(scratch, factor, out=scratch)
-        add(scratch, offset, out=scratch)
-        return set_real(comp, vr, n, dst)
+    if len(maps) == 1:  # the common case: one converted value per block, no loop
+        (_, _, f, o), = maps
+
+        def set_converted(comp, vr, n, values, _keep=scratch):
+            out[0] = read(values).value * f + o
+            return set_real(comp, vr, n, dst)
+    else:
+        def set_converted(comp, vr, n, values, _keep=scratch):
+            for i, byte, f, o in maps:
+                out[i] = read(values + byte).value * f + o
+            return set_real(comp, vr, n, dst)
 
     return set_converted
 

@@ -48,3 +48,28 @@ def test_incompatible_units_name_both_sides(source, target, words):
         convert(source, target)
     for w in words:
         assert w in str(info.value)
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_the_step_loop_applies_the_affine_map_of_a_converted_block(n):
+    """The master's converted setReal hands the target ``factor * x + offset`` of the row's values (one-value
+    and multi-value blocks), and leaves the row, which is logged, unchanged."""
+    import ctypes
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from cemg.cosim.cosim_master import _setter
+
+    received = []
+
+    def set_real(comp, vr, count, values):
+        received.append(np.ctypeslib.as_array((ctypes.c_double * count).from_address(values)).copy())
+        return 0
+
+    factor, offset = np.array([1 / (2 * math.pi / 60), 1e-3, 1.0][:n]), np.array([0.0, 0.0, -273.15][:n])
+    row = np.array([7.0, 157.0, 2825.0, 293.15, 9.0])
+    setter = _setter(SimpleNamespace(setReal=set_real), (factor, offset, np.zeros(n)))
+    assert setter(None, None, n, row.ctypes.data + 8) == 0
+    np.testing.assert_array_equal(received[0], factor * row[1:1 + n] + offset)
+    assert row.tolist() == [7.0, 157.0, 2825.0, 293.15, 9.0]
