@@ -246,6 +246,8 @@ def validate(sc: Scenario, descriptions: dict) -> dict:
         if v is None:
             known = sorted(n for n, x in vars_of[alias].items() if x.causality in ("input", "output", "parameter"))
             raise sc.err(key, f"{qualified}: FMU {sc.fmus[alias].fmu!r} has no variable {name!r}; its variables: {known}")
+        if getattr(v, "dimensions", None):
+            raise sc.err(key, f"{qualified} is an FMI 3.0 array; only scalar variables are supported")
         return v
 
     for alias, spec in sc.fmus.items():
