@@ -43,8 +43,8 @@ SSD_NAME = "SystemStructure.ssd"
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
 
-SSV_TYPES = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
-             "Enumeration": "Enumeration"}  # every integer type of FMI 2.0 / 3.0 is ssv:Integer
+# every integer type of FMI 2.0 / 3.0, and Enumeration (by its integer value), is ssc/ssv Integer
+SSV_TYPES = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String"}
 
 
 def _q(tag: str) -> str:
@@ -67,7 +67,7 @@ def export_ssp(scenario: Scenario | str | Path, output: str | Path) -> Path:
     from fmpy import read_model_description
 
     from cemg.cosim.cosim_master import resolve_fmu
-    from cemg.cosim.scenario import validate
+    from cemg.cosim.scenario import connection_conversion, validate
     from cemg.cosim.units import unit_of, unit_table
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -111,8 +111,6 @@ def export_ssp(scenario: Scenario | str | Path, output: str | Path) -> Path:
         conn = _sub(connections, "ssd:Connection", startElement=sa, startConnector=sn, endElement=ta,
                     endConnector=tn, **({"suppressUnitConversion": "true"} if override else {}))
         if override:  # the map the scenario asks for, so that the SSP carries it without the override's unit
-            from cemg.cosim.scenario import connection_conversion
-
             m = connection_conversion(sc, mds, target, source)
             _sub(conn, "ssc:LinearTransformation", factor=_number(m.factor), offset=_number(m.offset))
     if units_used:
@@ -226,11 +224,11 @@ def load_ssp(path: str | Path, workdir: str | Path) -> Scenario:
         if kind != "application/x-fmu-sharedlibrary":
             raise ScenarioError(f"{where}: component {name!r} has type {kind!r}; only FMUs "
                                 f"(application/x-fmu-sharedlibrary) can be run")
-        fmu = _local_file(where, workdir, workdir, elem.get("source"), f"component {name!r} source")
+        fmu = _local_file(where, workdir, elem.get("source"), f"component {name!r} source")
         spec = {"fmu": fmu.relative_to(workdir.resolve()).as_posix(), "path": str(fmu)}
         values = {}
         for binding in elem.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
-            values.update(_binding_values(where, workdir, fmu.parent, binding, name))
+            values.update(_binding_values(where, workdir, binding, name))
         if values:
             spec["values"] = values
         fmus[name] = spec
@@ -341,26 +339,28 @@ def _split_values(where: str, alias: str, spec: dict) -> dict:
     return out
 
 
-def _local_file(where: str, workdir: Path, base: Path, ref: str | None, what: str) -> Path:
+def _local_file(where: str, workdir: Path, ref: str | None, what: str) -> Path:
+    """A file named by a URI relative to the .ssd (SSP 1.0 section 2.3: the archive's root)."""
     if not ref:
         raise ScenarioError(f"{where}: {what} is missing")
     url = urlparse(ref)
     if url.scheme not in ("", "file"):
         raise ScenarioError(f"{where}: {what} = {ref!r}: only files inside the archive can be used")
-    rel = unquote(url.path)
-    path = (workdir / rel.lstrip("/")) if url.scheme == "file" or rel.startswith("/") else (base / rel)
-    path = path.resolve()
+    path = (workdir / unquote(url.path).lstrip("/")).resolve()
     if workdir.resolve() not in path.parents or not path.is_file():
         raise ScenarioError(f"{where}: {what} = {ref!r} is not a file inside the archive")
     return path
 
 
-def _binding_values(where: str, workdir: Path, base: Path, binding, alias: str) -> dict:
-    """name -> value of one ssd:ParameterBinding (an .ssv file or inline ssv:ParameterValues)."""
+def _binding_values(where: str, workdir: Path, binding, alias: str) -> dict:
+    """name -> (value, unit) of one ssd:ParameterBinding (an .ssv file or inline ssv:ParameterValues)."""
     if binding.find("ssd:ParameterMapping", NS) is not None:
         raise ScenarioError(f"{where}: component {alias!r}: parameter mappings (.ssm) are not supported")
+    if binding.get("sourceBase", "SSD") != "SSD":
+        raise ScenarioError(f"{where}: component {alias!r}: a parameter binding with sourceBase = "
+                            f"{binding.get('sourceBase')!r} (a file inside the FMU) is not supported")
     if binding.get("source"):
-        ssv = _local_file(where, workdir, workdir, binding.get("source"), f"component {alias!r} parameter binding")
+        ssv = _local_file(where, workdir, binding.get("source"), f"component {alias!r} parameter binding")
         try:
             pset = ET.parse(ssv).getroot()
         except ET.ParseError as exc:

@@ -164,6 +164,8 @@ def test_ssp_made_elsewhere_runs_like_the_equivalent_scenario(tmp_path, gear_fmu
     (('endConnector="T_e"/>', 'endConnector="T_e"><ssc:BooleanMappingTransformation/></ssd:Connection>'),
      ["BooleanMappingTransformation", "not supported"]),
     (('<ssd:DefaultExperiment startTime="0" stopTime="0.01"/>', ''), ["stopTime", "simulated time"]),
+    (('<ssd:ParameterBinding>', '<ssd:ParameterBinding sourceBase="component">'), ["component 'gear'", "sourceBase"]),
+    (('<ssv:Parameter name="T_L">', '<ssv:Parameter name="T_load">'), ["component 'gear'", "'T_load'", "does not have"]),
 ])
 def test_what_an_ssp_cannot_run_is_refused_with_the_element(tmp_path, gear_fmu, foreign_fmus, change, words):
     ssd = FOREIGN_SSD.replace(*change)
