@@ -464,7 +464,8 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                                 f.function.replace("fmi2", f.unit.prefix))
             if f.unit.fmi3:  # the step loop names FMI 2.0 functions; the FMI 3.0 ones are Float64
                 function = function.replace("GetReal", "GetFloat64").replace("SetReal", "SetFloat64")
-            failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {status} "
+            asked = " (terminateSimulation: the FMU cannot go on)" if f.unit.fmi3 and f.unit._flags[1] else ""
+            failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {status}{asked} "
                        f"from {function} at t = {f.time_s:.9g} s (step {f.step}): {f.unit.last_messages()}")
         except KeyboardInterrupt:
             failure = "interrupted by the user (KeyboardInterrupt)"
