@@ -143,6 +143,20 @@ def test_a_declared_factor_overrides_the_units(tmp_path, foreign_fmus):
     assert 0 < wrong_slip < slip / 100
 
 
+def test_a_unit_override_declares_what_a_unitless_output_delivers(tmp_path, foreign_fmus):
+    """``unit = "N.m"`` on the pythonfmu motor's torque: that connection is no longer unitless (no warning,
+    the unit recorded), the other one still warns; N.m into N.m leaves the run unchanged."""
+    kw = dict(settle=0.0, duration=0.01)
+    plain = run(tmp_path, scenario(foreign_fmus["py"], "tau", "omega", **kw), "plain.toml")
+    text = scenario(foreign_fmus["py"], "tau", "omega", '{ source = "motor.tau", unit = "N.m" }', **kw)
+    declared = run(tmp_path, text, "declared.toml")
+    meta = declared.attrs["metadata"]
+    assert meta["connection_units"]["mechanical.T_e"]["source_unit"] == "N.m"
+    assert len(meta["warnings"]) == 1 and "motor.omega" in meta["warnings"][0]
+    for column in plain.columns:
+        np.testing.assert_array_equal(declared[column].to_numpy(), plain[column].to_numpy(), err_msg=column)
+
+
 def test_start_values_are_set_in_the_phase_fmi_allows(tmp_path, foreign_fmus):
     """RpmMotor refuses a value set in a phase FMI 2.0 forbids: ``torque`` (initial = approx) only before
     initialization mode, parameters before or in it. The master's run equals fmpy's ``simulate_fmu``
