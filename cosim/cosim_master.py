@@ -113,7 +113,7 @@ class FMUUnit:
             from fmpy.fmi3 import FMU3Slave
 
             self.slave = FMU3Slave(**kw)
-            self.slave.instantiate(loggingOn=False, logMessage=logger)
+            self.call("fmi3InstantiateCoSimulation", self.slave.instantiate, False, False, False, False, logger)
         else:
             from fmpy.fmi2 import FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
             from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free
@@ -123,7 +123,7 @@ class FMUUnit:
             self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
             self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
             self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            self.slave.instantiate(callbacks=self._callbacks, loggingOn=False)
+            self.call("fmi2Instantiate", self.slave.instantiate, False, self._callbacks, False)
         self.component = self.slave.component
         dll = self.slave.dll
         # fresh function pointers (dll[name] does not touch fmpy's own), void* arguments: no conversions

@@ -222,3 +222,32 @@ variables = ["motor.speed", "motor.torque"]
 """
     df = run(tmp_path, text)
     assert (df["motor.speed"] == 0.0).all() and df["motor.torque"].iloc[-1] > 0  # standstill torque builds up
+
+
+def test_an_fmu_that_refuses_to_instantiate_is_named(tmp_path, foreign_fmus):
+    """RpmMotor refuses a GUID other than its own (as FMI 2.0 2.1.5 asks): an archive whose XML carries
+    another GUID fails in fmi2Instantiate, with a clear error, not a traceback from fmpy."""
+    import zipfile
+
+    from cemg.cosim.cosim_master import CosimError
+
+    bad = tmp_path / "RpmMotor_other_guid.fmu"
+    with zipfile.ZipFile(foreign_fmus["rpm"]) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b"{3f1c9a62-0b7e-4d8a-9e35-6c2d4b1a7f08}", b"{00000000-0000-0000-0000-000000000000}")
+            dst.writestr(item, data)
+    text = f"""
+[simulation]
+step_s = 1e-4
+duration_s = 0.001
+[fmus.motor]
+fmu = "{bad}"
+inputs = {{ speed = "start" }}
+[log]
+variables = ["motor.torque"]
+"""
+    with pytest.raises(CosimError) as info:
+        run(tmp_path, text)
+    assert "FMU 'motor'" in str(info.value) and "fmi2Instantiate failed" in str(info.value)
