@@ -13,7 +13,8 @@ An ``.ssp`` is a zip archive with ``SystemStructure.ssd`` at its root (SSP 1.0 s
   time = start + settle + logged duration), and the settings SSP has no element for (step, settle time,
   algorithm, order, seed, logged variables, labels) in an ``ssc:Annotation`` of type ``org.cemg.cosim``.
 
-The import reads an ``.ssp`` made here or elsewhere into a ``Scenario`` (its text is the equivalent TOML,
+The import validates the ``.ssd`` and each ``.ssv`` against the SSP 1.0 schemas (the files fmpy ships,
+``fmpy.ssp.ssd.validate_tree``), then reads an ``.ssp`` made here or elsewhere into a ``Scenario`` (its text is the equivalent TOML,
 recorded in the results): components (FMUs only; nested systems, system connectors and parameter
 mappings are refused with their name), connections with their linear transformations, parameter
 bindings of the components (``.ssv`` files or inline ``ssv:ParameterValues``), and the annotation. Where
@@ -204,6 +205,7 @@ def load_ssp(path: str | Path, workdir: str | Path) -> Scenario:
         root = ET.parse(workdir / SSD_NAME).getroot()
     except ET.ParseError as exc:
         raise ScenarioError(f"{where}: {SSD_NAME} is not valid XML: {exc}") from None
+    _check_schema(where, workdir / SSD_NAME, "SystemStructureDescription.xsd")
     if root.tag != _q("ssd:SystemStructureDescription"):
         raise ScenarioError(f"{where}: {SSD_NAME}: root element {root.tag} is not an SSP 1.0 "
                             f"ssd:SystemStructureDescription ({NS['ssd']})")
@@ -297,6 +299,19 @@ def load_ssp(path: str | Path, workdir: str | Path) -> Scenario:
     return parse_scenario(text, source=where, base_dir=workdir.resolve())
 
 
+def _check_schema(where: str, path: Path, schema: str) -> None:
+    """Validate a file against the SSP 1.0 schema that fmpy ships (``fmpy.ssp.ssd.validate_tree``)."""
+    from fmpy.ssp.ssd import validate_tree
+    from lxml import etree
+
+    try:
+        validate_tree(etree.parse(str(path)).getroot(), schema)
+    except Exception as exc:  # fmpy raises a bare Exception with every schema error in its message
+        lines = str(exc).splitlines()
+        raise ScenarioError(f"{where}: {path.name} is not valid SSP 1.0 ({schema}): "
+                            f"{'; '.join(lines[1:4]) or lines[0]}") from None
+
+
 def _default_step(where: str, fmus: dict) -> float:
     from fmpy import read_model_description
 
@@ -365,6 +380,7 @@ def _binding_values(where: str, workdir: Path, binding, alias: str) -> dict:
             pset = ET.parse(ssv).getroot()
         except ET.ParseError as exc:
             raise ScenarioError(f"{where}: {ssv.name} is not valid XML: {exc}") from None
+        _check_schema(where, ssv, "SystemStructureParameterValues.xsd")
     else:
         pset = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
         if pset is None:

@@ -1,9 +1,7 @@
 """SSP 1.0 (cemg.cosim.ssp): the default scenario exported with its FMUs and run again from the archive gives
-bit-identical results; the archive is valid against the standard's XML schemas (SSP 1.0, shipped with
-pyssp-standard); an SSP written by hand as another tool would (no cemg annotation, units converted on
+bit-identical results; fmpy's SSP reader (which checks the standard's XML schemas) reads the archive; an SSP written by hand as another tool would (no cemg annotation, units converted on
 the connections, inline parameter values) runs like the equivalent scenario; what cannot be run is
 refused with the file and the element."""
-import os
 import zipfile
 from pathlib import Path
 
@@ -51,23 +49,26 @@ def test_default_scenario_exported_and_reimported_gives_bit_identical_results(tm
     assert meta_b["order"] == meta_a["order"] and meta_b["step_s"] == meta_a["step_s"]
 
 
-def test_exported_archive_is_valid_against_the_ssp_schemas(tmp_path):
-    pyssp = pytest.importorskip("pyssp_standard")
-    xmlschema = pytest.importorskip("xmlschema")
-    schemas = Path(os.path.dirname(pyssp.__file__)) / "resources"
+def test_exported_archive_is_read_by_fmpys_ssp_reader(tmp_path):
+    """fmpy.ssp (an independent SSP reader) validates the archive against the SSP 1.0 schemas (the .ssd
+    and every .ssv it binds) and finds the scenario's components, connections and parameter values."""
+    from fmpy.ssp.ssd import read_ssd
+
     path = export_ssp(short_default(tmp_path), tmp_path / "system.ssp")
     with zipfile.ZipFile(path) as zf:
-        names = zf.namelist()
         assert {"SystemStructure.ssd", "resources/mechanical.fmu", "resources/electrical.fmu",
-                "resources/mechanical.ssv", "resources/electrical.ssv"} <= set(names)
-        xmlschema.XMLSchema(str(schemas / "SystemStructureDescription.xsd")).validate(zf.read("SystemStructure.ssd").decode())
-        ssv = xmlschema.XMLSchema(str(schemas / "SystemStructureParameterValues.xsd"))
-        for name in names:
-            if name.endswith(".ssv"):
-                ssv.validate(zf.read(name).decode())
-        ssd = zf.read("SystemStructure.ssd").decode()
-    assert 'startElement="electrical" startConnector="T_e" endElement="mechanical" endConnector="T_e"' in ssd
-    assert '<ssc:Real unit="N.m"' in ssd and '<ssc:Unit name="N.m">' in ssd
+                "resources/mechanical.ssv", "resources/electrical.ssv"} <= set(zf.namelist())
+    ssd = read_ssd(str(path), validate=True)
+    components = {c.name: c for c in ssd.system.elements}
+    assert set(components) == {"mechanical", "electrical"}
+    assert components["mechanical"].source == "resources/mechanical.fmu"
+    connections = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    assert connections == {("electrical", "T_e", "mechanical", "T_e"), ("mechanical", "w_m", "electrical", "w_m")}
+    values = {p.name: (p.type, p.value, p.unit) for p in components["mechanical"].parameterBindings[0].parameterValues[0].parameters}
+    assert values["T_L"] == ("Real", "2.825", "N.m") and values["stiffness_table"][:2] == ("String", "tvms_crack00.txt")
+    assert {u.name for u in ssd.units} >= {"N.m", "rad/s"}
+    # a second export of the same scenario is the same file
+    assert export_ssp(short_default(tmp_path), tmp_path / "again.ssp").read_bytes() == path.read_bytes()
     # a second export of the same scenario is the same file
     assert export_ssp(short_default(tmp_path), tmp_path / "again.ssp").read_bytes() == path.read_bytes()
 
@@ -161,8 +162,11 @@ def test_ssp_made_elsewhere_runs_like_the_equivalent_scenario(tmp_path, gear_fmu
      ["component 'motor' source", "not a file inside the archive"]),
     (('<ssd:Connection startElement="gear" startConnector="w_m" endElement="motor" endConnector="speed"/>', ''),
      None),  # an input the SSP leaves unconnected keeps its start value (SSP semantics): runs
-    (('endConnector="T_e"/>', 'endConnector="T_e"><ssc:BooleanMappingTransformation/></ssd:Connection>'),
+    (('endConnector="T_e"/>', 'endConnector="T_e"><ssc:BooleanMappingTransformation><ssc:MapEntry source="true" '
+                              'target="false"/></ssc:BooleanMappingTransformation></ssd:Connection>'),
      ["BooleanMappingTransformation", "not supported"]),
+    (('kind="input"><ssc:Real unit="rpm"/>', 'kind="sideways"><ssc:Real unit="rpm"/>'),
+     ["SystemStructure.ssd is not valid SSP 1.0", "line", "sideways"]),
     (('<ssd:DefaultExperiment startTime="0" stopTime="0.01"/>', ''), ["stopTime", "simulated time"]),
     (('<ssd:ParameterBinding>', '<ssd:ParameterBinding sourceBase="component">'), ["component 'gear'", "sourceBase"]),
     (('<ssv:Parameter name="T_L">', '<ssv:Parameter name="T_load">'), ["component 'gear'", "'T_load'", "does not have"]),
