@@ -36,8 +36,8 @@ inputs, fixes the communication step and the windows, and lists the variables to
     crack_percent = 0.0      # (a study's Case writes its labels here; the master only carries them)
 
 Every input of every FMU is connected, given a value in ``inputs``, or explicitly left at its start value
-(``"start"``); an input left out is an error (an unconnected input silently held at its start value is the
-commonest wiring mistake).
+(``"start"``; for a String input the word ``"start"`` also means this); an input left out is an error,
+since a forgotten connection would otherwise run with the input frozen at its start value.
 
 Units (``cemg.cosim.units``): a connection between convertible units converts (rad/s -> rpm, N.mm -> N.m:
 the affine map of the FMUs' ``<UnitDefinitions>``); a unitless variable connected to a unit-bearing one
