@@ -6,7 +6,9 @@ identity connections, in one run, each measurement pinned to one core (``taskset
 The converted run gives both connections of bench_master's scenario (two project FMUs, ten logged
 variables) a ``factor`` override a hair off 1 (so the plan holds an affine map: copy to the block's
 scratch value, multiply, add, set from the scratch); the identity run is bench_master's scenario as is
-(its connections set straight from the log row, as before units existed). Minimum over the repeats.
+(its connections set straight from the log row, as before units existed). The two runs alternate in
+one pinned process, so that a change of machine load hits both; each is timed by the process's CPU time
+(``time.process_time``: time the core spent on other work does not count); minimum of each.
 """
 from __future__ import annotations
 
@@ -33,40 +35,43 @@ def text(steps: int, converted: bool) -> str:
     return t
 
 
-def measure(steps: int, converted: bool) -> float:
+def measure(steps: int, repeats: int) -> dict:
+    """Both runs alternately in this process, ``repeats`` times each; the minimum per step of each."""
     from cemg.cosim.cosim_master import run_scenario
     from cemg.cosim.scenario import parse_scenario
 
-    run_scenario(parse_scenario(text(1000, converted), source="warmup.toml"), progress=False, write=False)
-    sc = parse_scenario(text(steps, converted), source="bench_unit_conversion.toml")
-    t = time.perf_counter()
-    df = run_scenario(sc, progress=False, write=False)
-    assert len(df.attrs["metadata"]["warnings"]) == (2 if converted else 0)
-    return (time.perf_counter() - t) / steps
+    best = {"identity": float("inf"), "converted": float("inf")}
+    for converted in (False, True):  # warm-up: imports, FMU extraction, first calls
+        run_scenario(parse_scenario(text(1000, converted), source="warmup.toml"), progress=False, write=False)
+    for _ in range(repeats):
+        for mode in best:
+            sc = parse_scenario(text(steps, mode == "converted"), source="bench_unit_conversion.toml")
+            t = time.process_time()  # CPU time of this process: other work on the shared core does not count
+            df = run_scenario(sc, progress=False, write=False)
+            best[mode] = min(best[mode], (time.process_time() - t) / steps)
+            assert len(df.attrs["metadata"]["warnings"]) == (2 if mode == "converted" else 0)
+    return best
 
 
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=50_000)
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--mode", choices=["identity", "converted"], help=argparse.SUPPRESS)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
-    if args.mode:
-        print(json.dumps({"per_step_s": measure(args.steps, args.mode == "converted")}))
+    if args.inner:
+        print(json.dumps(measure(args.steps, args.repeats)))
         return
     from cemg.fmus.builder import ensure_fmu
 
     ensure_fmu("GearPair"), ensure_fmu("InductionMotor")
-    best = {"identity": float("inf"), "converted": float("inf")}
-    for _ in range(args.repeats):
-        for mode in best:  # alternate, so that a change of machine load hits both
-            out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", mode, "--steps",
-                                  str(args.steps)], capture_output=True, text=True, check=True)
-            best[mode] = min(best[mode], json.loads(out.stdout.strip().splitlines()[-1])["per_step_s"])
-    print(f"steps per run: {args.steps}, two FMUs, two connections, 10 logged variables, min of {args.repeats}, "
-          f"pinned to core 0")
-    print(f"identity connections        {best['identity'] * 1e6:7.2f} us/step")
-    print(f"two converted connections   {best['converted'] * 1e6:7.2f} us/step   "
+    out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--inner", "--steps", str(args.steps),
+                          "--repeats", str(args.repeats)], capture_output=True, text=True, check=True)
+    best = json.loads(out.stdout.strip().splitlines()[-1])
+    print(f"steps per run: {args.steps}, two FMUs, two connections, 10 logged variables, the two runs alternated "
+          f"{args.repeats} times in one process pinned to core 0, minimum of each")
+    print(f"identity connections        {best['identity'] * 1e6:7.2f} us/step (CPU)")
+    print(f"two converted connections   {best['converted'] * 1e6:7.2f} us/step (CPU)   "
           f"(+{(best['converted'] - best['identity']) * 1e6:.2f} us/step, "
           f"{(best['converted'] - best['identity']) * 1e6 / 2:.2f} us per converted connection)")
 
