@@ -11,7 +11,9 @@ of motors or gears: it connects whatever FMUs a scenario names.
 Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through ctypes
 function pointers taken from the library that fmpy loaded, with ``void*`` arguments; each FMU writes
 its outputs straight into the preallocated log row (``numpy`` memory), and each connection is a
-``fmi2SetReal`` reading from that row. Nothing in the loop allocates but Python's float for ``t``.
+``fmi2SetReal`` reading from that row. Nothing in the loop allocates but Python's float for ``t`` (and,
+on a connection that converts units, the float of the converted value, mapped into a scratch value of
+the plan: ``_Plan.affine``). FMI 3.0 FMUs go through the same loop (``FMUUnit``).
 """
 from __future__ import annotations
 

@@ -48,6 +48,7 @@ that need the FMUs' model descriptions are in ``validate``.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -343,9 +344,14 @@ def connection_conversion(sc: Scenario, descriptions: dict, target: str, source:
         s_def = tables[s_alias].get(s_unit, units.UnitDef(s_unit, None))
     t_def = tables[t_alias].get(t_unit, units.UnitDef(t_unit, None))
     try:
-        return units.convert(s_def, t_def, relative=units.is_relative(s) or units.is_relative(t))
+        conversion = units.convert(s_def, t_def, relative=units.is_relative(s) or units.is_relative(t))
     except units.UnitError as exc:
         raise sc.err("connections", f"{source} [{s_unit}] -> {target} [{t_unit}]: units differ: {exc}") from None
+    declared = units.unit_of(s)
+    if "unit" in override and declared and declared != s_unit:
+        conversion = dataclasses.replace(conversion, warning=f"{source}: the scenario's unit [{s_unit}] replaces "
+                                                             f"the FMU's declared [{declared}]")
+    return conversion
 
 
 def check_value(sc: Scenario, key: str, name: str, v, value) -> None:

@@ -129,6 +129,16 @@ def test_c_motor_in_rpm_and_N_mm_is_converted_on_its_connections(tmp_path, forei
     assert mean_torque(df, "motor.torque", 1e-3) == pytest.approx(gear_demand_N_m(df), rel=0.01)
 
 
+def test_jacobi_converts_on_the_values_of_the_previous_communication_point(tmp_path, foreign_fmus):
+    """Jacobi: every FMU steps, then all values are exchanged, so the speed the motor holds at a point is the
+    gear's speed of the point before, in rpm."""
+    text = scenario(foreign_fmus["rpm"], "torque", "speed", settle=0.0, duration=0.005, log=("motor.speed",))
+    df = run(tmp_path, text.replace("step_s = 1e-5", 'step_s = 1e-5\nalgorithm = "jacobi"'))
+    speed, w = df["motor.speed"].to_numpy(), df["mechanical.w_m"].to_numpy()
+    np.testing.assert_allclose(speed[1:], w[:-1] / RPM, rtol=1e-14)
+    assert np.ptp(w) > 0
+
+
 def test_a_declared_factor_overrides_the_units(tmp_path, foreign_fmus):
     """factor/offset in the scenario replace the unit conversion; the same map gives the same run."""
     kw = dict(settle=0.02, duration=0.01, log=("motor.speed",))
@@ -155,6 +165,15 @@ def test_a_unit_override_declares_what_a_unitless_output_delivers(tmp_path, fore
     assert len(meta["warnings"]) == 1 and "motor.omega" in meta["warnings"][0]
     for column in plain.columns:
         np.testing.assert_array_equal(declared[column].to_numpy(), plain[column].to_numpy(), err_msg=column)
+
+
+def test_a_unit_override_replacing_a_declared_unit_converts_and_warns(tmp_path, foreign_fmus):
+    """RpmMotor declares its torque in N.mm; a scenario saying it is really N.m drops the 1e-3 and says so."""
+    text = scenario(foreign_fmus["rpm"], "torque", "speed", '{ source = "motor.torque", unit = "N.m" }',
+                    settle=0.0, duration=0.001)
+    meta = run(tmp_path, text).attrs["metadata"]
+    assert meta["connection_units"]["mechanical.T_e"]["factor"] == 1.0
+    assert meta["warnings"] == ["motor.torque: the scenario's unit [N.m] replaces the FMU's declared [N.mm]"]
 
 
 def test_start_values_are_set_in_the_phase_fmi_allows(tmp_path, foreign_fmus):
