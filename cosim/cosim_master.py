@@ -8,10 +8,15 @@ inputs of the FMUs after it at once), Jacobi on request (all FMUs step on the pr
 values are exchanged). Inputs are held constant over a step (zero-order hold). The master knows nothing
 of motors or gears: it connects whatever FMUs a scenario names.
 
-Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through ctypes
-function pointers taken from the library that fmpy loaded, with ``void*`` arguments; each FMU writes
-its outputs straight into the preallocated log row (``numpy`` memory), and each connection is a
-``fmi2SetReal`` reading from that row. Nothing in the loop allocates but Python's float for ``t``.
+Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through the
+function pointers of the library that fmpy loaded; each FMU writes its outputs straight into the
+preallocated log row (``numpy`` memory), and each connection is a ``fmi2SetReal`` reading from that row.
+By default these calls are made from C (``stepper.c``, one ctypes call per block of steps); the Python
+loop in ``_run_steps`` (``simulation.loop = "python"``) makes the same calls through ctypes and is the
+reference the tests compare the compiled loop with, bit for bit (docs/compiled_loop.md).
+
+Time-varying inputs (``[inputs]``, :mod:`cemg.cosim.inputs`) are interpolated for a whole block of
+steps before it runs, and set from that block just before each FMU's ``fmi2DoStep``.
 """
 from __future__ import annotations
 
@@ -22,7 +27,7 @@ import shutil
 import sys
 import tempfile
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -30,8 +35,11 @@ import numpy as np
 import pandas as pd
 
 try:
+    from cemg.cosim import stepper
+    from cemg.cosim.inputs import InputProfile, load_profile
     from cemg.cosim.results import write_results
-    from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+    from cemg.cosim.stepper import CompiledPlan
+    from cemg.cosim.scenario import LOOPS, Scenario, ScenarioError, load_scenario, validate
     from cemg.fmus import builder as fmu_build
 except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
     if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmus"):
@@ -144,10 +152,16 @@ class _Plan:
     """Per FMU in stepping order: where its outputs go in a log row and which inputs they feed."""
     columns: list            # qualified names of the raw log row, in order
     gets: list               # (unit, vr array, n, byte offset in row)
-    sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row)]
+    sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row, affine)]
+    #                          affine: None (identity: the target gets the row's values) or (factor, offset,
+    #                          scratch) float64 arrays of n: target = factor*source + offset per value
+    feeds: dict = field(default_factory=dict)  # alias -> (vr array, n, byte offset in the input row)
+    profile: InputProfile | None = None        # the time-varying inputs (their values at t_n, set before doStep)
+    loop: str = "compiled"                     # "compiled" (stepper.c) or "python" (the reference loop)
+    compiled: CompiledPlan | None = field(default=None, repr=False)  # built on first use
 
 
-def _make_plan(sc: Scenario, units: dict) -> _Plan:
+def _make_plan(sc: Scenario, units: dict, profile: InputProfile | None = None, loop: str = "compiled") -> _Plan:
     columns, gets, sets = [], [], {a: [] for a in sc.order}
     offsets = {}
     for alias in sc.order:
@@ -168,21 +182,69 @@ def _make_plan(sc: Scenario, units: dict) -> _Plan:
         columns += [f"{alias}.{n}" for n in names]
     for (src, tgt), (col, inputs) in offsets.items():
         vr = np.array([units[tgt].vr(n) for n in inputs], dtype=np.uint32)
-        sets[src].append((units[tgt], vr, len(inputs), 8 * col))
-    return _Plan(columns, gets, sets)
+        sets[src].append((units[tgt], vr, len(inputs), 8 * col, None))
+    feeds = {}
+    if profile is not None:  # the profile's columns are grouped by FMU in stepping order (cemg.cosim.inputs)
+        for alias in sc.order:
+            idx = [i for i, q in enumerate(profile.names) if q.split(".")[0] == alias]
+            if idx:
+                vr = np.array([units[alias].vr(profile.names[i].split(".", 1)[1]) for i in idx], dtype=np.uint32)
+                feeds[alias] = (vr, len(idx), 8 * idx[0])
+    return _Plan(columns, gets, sets, feeds, profile, loop)
+
+
+def _affine(affine, src: int) -> int:
+    """Address of the mapped values ``factor*x + offset`` of the n values at ``src`` (written to scratch);
+    numpy multiplies, then adds, each rounded once, as stepper.c does."""
+    factor, offset, scratch = affine
+    ctypes.memmove(scratch.ctypes.data, src, scratch.nbytes)
+    np.multiply(scratch, factor, out=scratch)
+    np.add(scratch, offset, out=scratch)
+    return scratch.ctypes.data
+
+
+def _compiled(plan: _Plan) -> CompiledPlan:
+    if plan.compiled is None:
+        index = {u.alias: i for i, (u, *_) in enumerate(plan.gets)}
+        units = []
+        for u, vr, nv, off in plan.gets:
+            in_vr, n_in, in_at = plan.feeds.get(u.alias, (None, 0, 0))
+            links = [(index[tu.alias], tvr, tn, toff, *(affine if affine is not None else (None, None, None)))
+                     for tu, tvr, tn, toff, affine in plan.sets[u.alias]]
+            units.append((u.component, u.doStep, u.getReal, u.setReal, vr, nv, off, in_vr, n_in, in_at, links))
+        plan.compiled = CompiledPlan(units)
+    return plan.compiled
 
 
 def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_to: int, addr: int, stride: int):
     """Steps n in [n_from, n_to): from t0 + n*h to t0 + (n+1)*h; outputs land in the row at
-    ``addr + (n - n_from)*stride`` (stride 0: a scratch row)."""
+    ``addr + (n - n_from)*stride`` (stride 0: a scratch row). The profile inputs of each FMU are set to
+    their values at t0 + n*h just before its fmi2DoStep. ``plan.loop`` picks the compiled loop
+    (``stepper.c``) or this Python loop, its reference: both make the same calls with the same arguments."""
+    inputs = plan.profile.block(t0, h, n_from, n_to) if plan.profile is not None else None
+    in_addr, in_stride = (inputs.ctypes.data, inputs.strides[0]) if inputs is not None else (0, 0)
+    if plan.loop == "compiled":
+        f = _compiled(plan).run(algorithm == "jacobi", t0, h, n_from, n_to, addr, stride, in_addr, in_stride)
+        if f is not None:
+            t = t0 + f.step * h
+            at_start = f.function in (stepper.DO_STEP, stepper.SET_INPUT)
+            raise _StepFailure(plan.gets[f.unit][0], stepper.FUNCTION_NAMES[f.function], t if at_start else t + h,
+                               f.status, f.step)
+        return
     steps = [(u.doStep, u.component, u.getReal, vr.ctypes.data if vr is not None else 0, nv, off,
-              [(tu.setReal, tu.component, tvr.ctypes.data, tn, toff, tu) for tu, tvr, tn, toff in plan.sets[u.alias]], u)
+              [(tu.setReal, tu.component, tvr.ctypes.data, tn, toff, tu, affine)
+               for tu, tvr, tn, toff, affine in plan.sets[u.alias]], u,
+              *((plan.feeds[u.alias][0].ctypes.data, *plan.feeds[u.alias][1:]) if u.alias in plan.feeds else (0, 0, 0)))
              for (u, vr, nv, off) in plan.gets]
-    row = addr
+    row, in_row = addr, in_addr
     if algorithm == "gauss-seidel":
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, in_vr, n_in, in_at in steps:
+                if n_in:
+                    s = u.setReal(comp, in_vr, n_in, in_row + in_at)
+                    if s > 1:
+                        raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
                 if s > 1:
                     raise _StepFailure(u, "fmi2DoStep", t, s, n)
@@ -190,29 +252,35 @@ def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_
                     s = get(comp, vr, nv, row + off)
                     if s > 1:
                         raise _StepFailure(u, "fmi2GetReal", t + h, s, n)
-                for set_real, tcomp, tvr, tn, toff, tu in sets:
-                    s = set_real(tcomp, tvr, tn, row + toff)
+                for set_real, tcomp, tvr, tn, toff, tu, affine in sets:
+                    s = set_real(tcomp, tvr, tn, row + toff if affine is None else _affine(affine, row + toff))
                     if s > 1:
                         raise _StepFailure(tu, "fmi2SetReal", t + h, s, n)
             row += stride
+            in_row += in_stride
     else:  # Jacobi: every FMU steps on the values of the previous communication point
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, in_vr, n_in, in_at in steps:
+                if n_in:
+                    s = u.setReal(comp, in_vr, n_in, in_row + in_at)
+                    if s > 1:
+                        raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
                 if s > 1:
                     raise _StepFailure(u, "fmi2DoStep", t, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, *_ in steps:
                 if nv:
                     s = get(comp, vr, nv, row + off)
                     if s > 1:
                         raise _StepFailure(u, "fmi2GetReal", t + h, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
-                for set_real, tcomp, tvr, tn, toff, tu in sets:
-                    s = set_real(tcomp, tvr, tn, row + toff)
+            for do_step, comp, get, vr, nv, off, sets, u, *_ in steps:
+                for set_real, tcomp, tvr, tn, toff, tu, affine in sets:
+                    s = set_real(tcomp, tvr, tn, row + toff if affine is None else _affine(affine, row + toff))
                     if s > 1:
                         raise _StepFailure(tu, "fmi2SetReal", t + h, s, n)
             row += stride
+            in_row += in_stride
 
 
 def _exchange(plan: _Plan, addr: int, t: float) -> None:
@@ -222,8 +290,8 @@ def _exchange(plan: _Plan, addr: int, t: float) -> None:
         if s > 1:
             raise _StepFailure(u, "fmi2GetReal", t, s, -1)
     for u, vr, nv, off in plan.gets:
-        for tu, tvr, tn, toff in plan.sets[u.alias]:
-            s = tu.setReal(tu.component, tvr.ctypes.data, tn, addr + toff)
+        for tu, tvr, tn, toff, affine in plan.sets[u.alias]:
+            s = tu.setReal(tu.component, tvr.ctypes.data, tn, addr + toff if affine is None else _affine(affine, addr + toff))
             if s > 1:
                 raise _StepFailure(tu, "fmi2SetReal", t, s, -1)
 
@@ -261,10 +329,11 @@ def _versions() -> dict:
 
 
 def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
-                 write: bool = True) -> pd.DataFrame:
+                 write: bool = True, loop: str | None = None) -> pd.DataFrame:
     """Run a scenario; returns the logged window as a DataFrame (``time`` in s, one column per logged
     variable; ``df.attrs['metadata']`` holds the metadata) and writes it to ``output`` (default: the
     scenario's ``simulation.output``, else ``results/<scenario name>.parquet``) unless ``write`` is False.
+    ``loop`` ("compiled" or "python") overrides the scenario's ``simulation.loop``; both give the same bits.
 
     An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
     ``CosimError`` naming the FMU, the time and the FMI status; bad scenarios raise ``ScenarioError``.
@@ -289,6 +358,10 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                                               f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
         descriptions[alias] = md
     validate(sc, descriptions)
+    loop = sc.loop if loop is None else loop
+    if loop not in LOOPS:
+        raise ValueError(f"run_scenario: loop = {loop!r}; allowed: {list(LOOPS)}")
+    profile = load_profile(sc, descriptions)
 
     h, t0 = sc.step_s, sc.start_time_s
     n_settle, n_log = sc.n_settle, sc.n_log
@@ -304,6 +377,9 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                      "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs,
                      "parameter_values": _parameter_values(descriptions[a], sc.fmus[a].parameters)} for a in sc.fmus},
         "columns": {q: _describe(descriptions, q) for q in sc.log},
+        "inputs": None if profile is None else {"file": sc.input_file.name, "sha256": _sha256(sc.input_file),
+                                                "interpolation": profile.interpolation, "columns": profile.names},
+        "loop": loop,
         "labels": sc.labels,
         "versions": _versions(),
     }
@@ -318,8 +394,12 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
             u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
             for name, value in {**spec.parameters, **spec.inputs}.items():
                 u.set_start(name, value)
+            if profile is not None:  # the profile's values at t0, as fmpy applies its Input before initialising
+                for q, value in zip(profile.names, profile.at(np.array([t0]))[0]):
+                    if q.split(".")[0] == u.alias:
+                        u.set_start(q.split(".", 1)[1], float(value))
             u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
-        plan = _make_plan(sc, units)
+        plan = _make_plan(sc, units, profile, loop)
         ncol = len(plan.columns)
         log = np.full((n_log, ncol), np.nan)
         scratch = np.zeros((1, ncol))

@@ -12,6 +12,7 @@ inputs, fixes the communication step and the windows, and lists the variables to
     order = ["mechanical", "electrical"]  # Gauss-Seidel order (default: as the [fmus] are listed)
     seed = 0                 # recorded in the results for the downstream noise
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
+    loop = "compiled"        # the stepping loop: "compiled" (C, default) or "python" (the reference)
 
     [fmus.electrical]
     fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmus) or a path to a .fmu file
@@ -24,6 +25,10 @@ inputs, fixes the communication step and the windows, and lists the variables to
 
     [log]
     variables = ["mechanical.y_p", "electrical.i_as"]
+
+    [inputs]                 # time-varying inputs (cemg.cosim.inputs): a table against time
+    file = "load_profile.csv"  # .csv or .parquet, columns time and "alias.variable"; relative to the scenario
+    interpolation = "linear" # or "hold"
 
     [labels]                 # free key = value pairs copied into the results metadata ("labels")
     crack_percent = 0.0      # (a study's Case writes its labels here; the master only carries them)
@@ -43,10 +48,13 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+LOOPS = ("compiled", "python")
+INTERPOLATIONS = ("linear", "hold")
 SIMULATION_KEYS = {"step_s", "start_time_s", "settle_time_s", "duration_s", "algorithm", "order", "seed", "output",
-                   "description"}
+                   "description", "loop"}
+INPUTS_KEYS = {"file", "interpolation"}
 FMU_KEYS = {"fmu", "parameters", "inputs"}
-TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study"}
+TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study", "inputs"}
 
 
 class ScenarioError(ValueError):
@@ -77,6 +85,9 @@ class Scenario:
     order: list = field(default_factory=list)
     seed: int = 0
     output: Path | None = None
+    loop: str = "compiled"                      # the master's stepping loop (LOOPS)
+    input_file: Path | None = None              # [inputs] file: time-varying inputs (cemg.cosim.inputs)
+    input_interpolation: str = "linear"         # [inputs] interpolation (INTERPOLATIONS)
     labels: dict = field(default_factory=dict)  # [labels]: carried into the results metadata unchanged
     extra: dict = field(default_factory=dict)   # sections other stages read (e.g. [study])
 
@@ -186,6 +197,22 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise sc.err("simulation.seed", f"must be an integer >= 0, got {seed!r}")
     sc.seed = seed
+    loop = sim.get("loop", "compiled")
+    if loop not in LOOPS:
+        raise sc.err("simulation.loop", f"= {loop!r}; allowed: {list(LOOPS)}")
+    sc.loop = loop
+    inputs = doc.get("inputs")
+    if inputs is not None:
+        _require_table(source, "inputs", inputs)
+        unknown = set(inputs) - INPUTS_KEYS
+        if unknown:
+            raise sc.err("inputs", f"unknown key(s) {sorted(unknown)}; allowed: {sorted(INPUTS_KEYS)}")
+        if not isinstance(inputs.get("file"), str) or not inputs["file"]:
+            raise sc.err("inputs.file", "must be the path of a .csv or .parquet table (relative to the scenario)")
+        sc.input_file = sc.base_dir / inputs["file"] if not Path(inputs["file"]).is_absolute() else Path(inputs["file"])
+        sc.input_interpolation = inputs.get("interpolation", "linear")
+        if sc.input_interpolation not in INTERPOLATIONS:
+            raise sc.err("inputs.interpolation", f"= {sc.input_interpolation!r}; allowed: {list(INTERPOLATIONS)}")
     if "output" in sim:
         if not isinstance(sim["output"], str):
             raise sc.err("simulation.output", "must be a path string")

@@ -1,0 +1,122 @@
+"""The compiled stepping loop (cosim/stepper.c) against the Python reference loop: the same bits on the
+default coupled scenario (Gauss-Seidel and Jacobi), the same failure report and rows on an FMU failure
+mid-run, the per-connection affine map applied where values cross, and clear errors on a bad switch or a
+broken build."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cemg.cosim import cosim_master, stepper
+from cemg.cosim.cosim_master import CosimError, run_scenario
+from cemg.cosim.results import read_results
+from cemg.cosim.scenario import ScenarioError, parse_scenario
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "study" / "scenarios"
+H = 1e-5
+
+
+@pytest.fixture(autouse=True)
+def _needs_both_fmus(gear_fmu, motor_fmu):
+    """The scenarios connect the two project FMUs."""
+
+
+def default_text(settle="0.002", duration="0.01", algorithm="gauss-seidel") -> str:
+    text = (SCENARIOS / "default.toml").read_text()
+    for old, new in (("settle_time_s = 1.0", f"settle_time_s = {settle}"), ("duration_s = 4.0", f"duration_s = {duration}"),
+                     ('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"')):
+        assert old in text
+        text = text.replace(old, new)
+    return text
+
+
+def run_both(text, tmp_path, **kw):
+    """(python, compiled) results of one scenario text, each run in tmp_path/<loop>/ (scenario s.toml,
+    results out.parquet); a CosimError is returned instead of raised."""
+    out = []
+    for loop in ("python", "compiled"):
+        (tmp_path / loop).mkdir()
+        sc = parse_scenario(text, source=str(tmp_path / loop / "s.toml"), base_dir=SCENARIOS)
+        try:
+            out.append(run_scenario(sc, output=tmp_path / loop / "out.parquet", progress=False, loop=loop, **kw))
+        except CosimError as exc:
+            out.append(exc)
+    return out
+
+
+def assert_same_bits(a, b):
+    assert list(a.columns) == list(b.columns)
+    for c in a.columns:
+        assert np.array_equal(a[c].to_numpy(), b[c].to_numpy()), c  # bit for bit (no NaN in a complete run)
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_compiled_loop_gives_the_python_loops_bits(tmp_path, algorithm):
+    py, c = run_both(default_text(algorithm=algorithm), tmp_path)
+    assert len(py) == 1000 and py.attrs["metadata"]["loop"] == "python" and c.attrs["metadata"]["loop"] == "compiled"
+    assert_same_bits(py, c)
+    assert np.ptp(c["mechanical.y_p"]) > 0 and np.ptp(c["electrical.i_as"]) > 1  # the FMUs really ran
+    # communication points t0 + n*h: the time column of the file is the master's own
+    np.testing.assert_array_equal(c["time"].to_numpy(), 0.0 + (200 + np.arange(1000)) * H)
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_compiled_loop_reports_a_failure_mid_run_as_the_python_loop(tmp_path, algorithm):
+    # with 5 uH leakage inductances the motor's RK4 at 10 us diverges after some hundred steps, until the
+    # gear pair refuses the torque it is given (fmi2SetReal out of range)
+    text = default_text(duration="0.02", algorithm=algorithm).replace(
+        "parameters = { V_ll = 400.0", "parameters = { L_ls = 5e-6, L_lr = 5e-6, V_ll = 400.0")
+    py, c = run_both(text, tmp_path)
+    assert isinstance(py, CosimError) and isinstance(c, CosimError)
+    # the same FMU, function, status, time, step and FMU message; only the folders differ
+    assert str(py).replace(str(tmp_path / "python"), "X") == str(c).replace(str(tmp_path / "compiled"), "X")
+    for words in ("FMU 'mechanical'", "fmi2Error from fmi2SetReal at t = ", "(step ", "out of range"):
+        assert words in str(c), (words, str(c))
+    (dp, mp), (dc, mc) = read_results(py.results_path), read_results(c.results_path)
+    assert mp["status"] == mc["status"] == "failed" and 0 < mc["rows"] == mp["rows"] < 2000
+    assert mc["stopped_at_s"] == mp["stopped_at_s"]
+    assert_same_bits(dp, dc)
+
+
+def test_affine_map_of_a_connection_reaches_the_target_in_both_loops(tmp_path, monkeypatch):
+    """A per-connection map target = factor*source + offset (identity unless the plan says otherwise) is
+    applied where the value crosses: the motor integrates the speed it receives, held over the step, so
+    its angle shows 0.5*w_gear + 2 rad/s (Gauss-Seidel: the gear's speed at the end of the step)."""
+    factor, offset = 0.5, 2.0
+    make_plan = cosim_master._make_plan
+
+    def plan_with_map(*args, **kw):
+        plan = make_plan(*args, **kw)
+        links = plan.sets["mechanical"]
+        (tu, vr, n, off, _), = links  # mechanical.w_m -> electrical.w_m
+        links[0] = (tu, vr, n, off, (np.full(n, factor), np.full(n, offset), np.empty(n)))
+        return plan
+
+    monkeypatch.setattr(cosim_master, "_make_plan", plan_with_map)
+    text = default_text(settle="0.0", duration="0.005").replace('"electrical.i_cs",', '"electrical.i_cs", "electrical.theta_m",')
+    py, c = run_both(text, tmp_path)
+    assert_same_bits(py, c)
+    w_received = np.diff(c["electrical.theta_m"].to_numpy()) / H   # speed the motor used in step n -> n+1
+    w_gear = c["mechanical.w_m"].to_numpy()
+    np.testing.assert_allclose(w_received[1:], factor * w_gear[2:] + offset, rtol=1e-7)
+    assert abs(w_received[5] - w_gear[6]) > 10  # the map made a difference
+
+
+def test_unknown_loop_is_a_clear_error(tmp_path):
+    text = default_text().replace('algorithm = "gauss-seidel"', 'algorithm = "gauss-seidel"\nloop = "numba"')
+    with pytest.raises(ScenarioError, match=r"x\.toml: \[simulation\.loop\] = 'numba'; allowed: \['compiled', 'python'\]"):
+        parse_scenario(text, source="x.toml")
+    with pytest.raises(ValueError, match="loop = 'C'; allowed"):
+        run_scenario(parse_scenario(default_text(), source="x.toml", base_dir=SCENARIOS), write=False,
+                     progress=False, loop="C")
+
+
+def test_broken_stepper_source_gives_the_compilers_message(tmp_path, monkeypatch):
+    broken = tmp_path / "stepper.c"
+    broken.write_text(stepper.SOURCE.read_text().replace("int cemg_run_steps(", "int cemg_run_steps(undeclared_t x, "))
+    monkeypatch.setattr(stepper, "SOURCE", broken)
+    monkeypatch.setenv("CEMG_CACHE_DIR", str(tmp_path / "cache"))
+    with pytest.raises(stepper.StepperBuildError) as info:
+        stepper.build()
+    assert str(broken) in str(info.value) and "undeclared_t" in str(info.value)
+    assert not any((tmp_path / "cache").rglob("cemg_stepper-*"))  # nothing half-built left in the cache
