@@ -1,13 +1,17 @@
-"""Benchmark: 4 s of the coupled co-simulation (400,000 communication steps of 10 us, both FMUs,
-every logged variable of the default scenario recorded at every step) on one core, with the project's
-fmpy master (Gauss-Seidel as shipped, and Jacobi) beside libcosim (libcosimpy) running the same two
-FMUs with the same parameters and connections, in the same process and run.
+"""Benchmark: the default job's co-simulation (1 s settling + 4 s logged = 500,000 communication steps
+of 10 us, both FMUs, the default scenario's 13 variables logged at every step of the 4 s) on one core
+(the process pins itself to ``--cpu``, as ``taskset -c 0`` does), with the project's master (compiled
+loop and Python reference loop, Gauss-Seidel as shipped, and the compiled loop in Jacobi) beside the
+bare loop that only calls fmi2DoStep (``bench/bare_loop.py``, in C and in Python) and libcosim
+(libcosimpy) running the same two FMUs with the same parameters and connections, in the same run.
 
-    python bench/bench_coupled.py [--duration 4.0] [--cpu 0]
+    python bench/bench_coupled.py [--settle 1.0] [--duration 4.0] [--cpu 0]
 
-Prints the wall time of each, the real-time factor (wall / simulated), and how far apart the results
-are (libcosim's fixed-step algorithm steps every FMU on the values of the previous communication point,
-which is the master's Jacobi; Gauss-Seidel differs from both by O(h)).
+Prints the wall time of each (the master's includes its set-up: what ``cemg run`` waits for), wall per
+simulated second, its ratio to the bare C loop (the ratios move less than the absolute times on a
+shared machine), and how far apart the results are (libcosim's fixed-step algorithm steps every FMU on
+the values of the previous communication point, which is the master's Jacobi; Gauss-Seidel differs from
+both by O(h)).
 """
 from __future__ import annotations
 
@@ -30,14 +34,22 @@ DEFAULT = Path(__file__).resolve().parent.parent / "study" / "scenarios" / "defa
 H_NS = 10_000  # 10 us
 
 
-def master_run(duration: float, algorithm: str):
+TARGET_S_PER_S = 0.35  # issue 12: the default job's co-simulation at most 0.35 s wall per simulated second
+
+
+def scenario(settle: float, duration: float, algorithm: str = "gauss-seidel", loop: str = "compiled"):
     text = DEFAULT.read_text()
-    doc = tomllib.loads(text)
-    sim = doc["simulation"]
-    text = text.replace(f"settle_time_s = {sim['settle_time_s']}", "settle_time_s = 0.0")
-    text = text.replace(f"duration_s = {sim['duration_s']}", f"duration_s = {duration}")
-    text = text.replace('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"')
-    sc = parse_scenario(text, source=f"bench ({algorithm})", base_dir=DEFAULT.parent)
+    sim = tomllib.loads(text)["simulation"]
+    for old, new in ((f"settle_time_s = {sim['settle_time_s']}", f"settle_time_s = {settle}"),
+                     (f"duration_s = {sim['duration_s']}", f"duration_s = {duration}"),
+                     ('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"\nloop = "{loop}"')):
+        assert old in text, old
+        text = text.replace(old, new)
+    return parse_scenario(text, source=f"bench ({algorithm}, {loop} loop)", base_dir=DEFAULT.parent)
+
+
+def master_run(settle: float, duration: float, algorithm: str, loop: str):
+    sc = scenario(settle, duration, algorithm, loop)
     t0 = time.perf_counter()
     df = run_scenario(sc, write=False, progress=False)
     return time.perf_counter() - t0, df, sc
@@ -97,45 +109,58 @@ def libcosim_run(duration: float, sc):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--duration", type=float, default=4.0, help="simulated seconds (default 4)")
+    p.add_argument("--settle", type=float, default=1.0, help="simulated settling seconds, not logged (default 1)")
+    p.add_argument("--duration", type=float, default=4.0, help="simulated logged seconds (default 4)")
     p.add_argument("--cpu", type=int, default=0, help="the one core to run on (default 0)")
     args = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.cpu})
+    from bare_loop import bare_compiled, bare_python
+
     for name in fmu_build.MODELS:
         fmu_build.ensure_fmu(name)
-    n = int(round(args.duration / 1e-5))
-    print(f"coupled co-simulation: {args.duration:g} s simulated = {n} steps of 10 us, InductionMotor + GearPair, "
-          f"one core (cpu {args.cpu})")
-    master_run(0.05, "gauss-seidel")                       # warm-up (FMU extraction, imports)
-    w_gs, df_gs, sc = master_run(args.duration, "gauss-seidel")
-    w_j, df_j, _ = master_run(args.duration, "jacobi")
-    print(f"  logged at every step: {len(sc.log)} variables ({', '.join(sc.log)})")
-    rows = [("fmpy master, Gauss-Seidel (shipped)", w_gs), ("fmpy master, Jacobi", w_j)]
+    simulated = args.settle + args.duration
+    n = int(round(simulated / 1e-5))
+    print(f"coupled co-simulation: {args.settle:g} s settling + {args.duration:g} s logged = {n} steps of 10 us, "
+          f"InductionMotor + GearPair, one core (cpu {args.cpu}); load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    master_run(0.0, 0.05, "gauss-seidel", "compiled")    # warm-up (FMU extraction, imports, the compiled loop)
+    w_gs, df_gs, sc = master_run(args.settle, args.duration, "gauss-seidel", "compiled")
+    w_py, df_py, _ = master_run(args.settle, args.duration, "gauss-seidel", "python")
+    w_j, df_j, _ = master_run(args.settle, args.duration, "jacobi", "compiled")
+    same = all(np.array_equal(df_gs[c].to_numpy(), df_py[c].to_numpy()) for c in df_gs.columns)
+    w_bare = bare_compiled(sc, n)
+    w_bare_py = bare_python(sc, n)
+    print(f"  logged at every step of the {args.duration:g} s: {len(sc.log)} variables ({', '.join(sc.log)})")
+    rows = [("bare fmi2DoStep loop, C (reference)", w_bare), ("bare fmi2DoStep loop, Python ctypes", w_bare_py),
+            ("cemg master, compiled loop, Gauss-Seidel", w_gs), ("cemg master, Python loop, Gauss-Seidel", w_py),
+            ("cemg master, compiled loop, Jacobi", w_j)]
     try:
-        w_lc, setup_lc, fetch_lc, lc = libcosim_run(args.duration, sc)
+        w_lc, setup_lc, fetch_lc, lc = libcosim_run(simulated, sc)
         rows.append((f"libcosim {_libcosim_version()} (fixed step)", w_lc))
     except Exception as exc:  # libcosimpy is an optional (test) dependency
         lc = None
         print(f"  libcosim: not run ({exc})")
-    print(f"  {'master':40s} {'wall (s)':>9s} {'wall/simulated':>15s} {'us per step':>12s}")
+    print(f"  {'':44s} {'wall (s)':>9s} {'wall/simulated':>15s} {'us per step':>12s} {'wall / bare C':>14s}")
     for name, wall in rows:
-        print(f"  {name:40s} {wall:9.2f} {wall / args.duration:15.3f} {wall / n * 1e6:12.2f}")
+        print(f"  {name:44s} {wall:9.2f} {wall / simulated:15.3f} {wall / n * 1e6:12.2f} {wall / w_bare:14.2f}")
+    print(f"  compiled and Python loop results bit-identical: {same}")
     if lc is not None:
         print(f"  (libcosim set-up {setup_lc:.2f} s and sample retrieval {fetch_lc:.2f} s not included)")
+        k0 = sc.n_settle  # libcosim's sample k is at t = k h; the master's row k at t = (n_settle + k) h
         for col in ("mechanical.w_m", "mechanical.y_p", "electrical.i_as"):
             t_lc, v_lc = lc[col]
-            m = min(len(v_lc), len(df_j))
-            # libcosim's sample k is at t = k h, as the master's row k
-            ok = np.allclose(t_lc[:m], df_j["time"].to_numpy()[:m], atol=1e-9)
+            m = min(len(v_lc) - k0, len(df_j))
+            ok = np.allclose(t_lc[k0:k0 + m], df_j["time"].to_numpy()[:m], atol=1e-9)
             ref = df_j[col].to_numpy()[:m]
-            d_j = np.sqrt(np.mean((v_lc[:m] - ref) ** 2)) / np.sqrt(np.mean(ref ** 2))
+            d_j = np.sqrt(np.mean((v_lc[k0:k0 + m] - ref) ** 2)) / np.sqrt(np.mean(ref ** 2))
             d_gs = np.sqrt(np.mean((df_gs[col].to_numpy()[:m] - ref) ** 2)) / np.sqrt(np.mean(ref ** 2))
             print(f"  {col:18s}: RMS(libcosim - master Jacobi)/RMS {d_j:.1e}, RMS(Gauss-Seidel - Jacobi)/RMS "
                   f"{d_gs:.1e}{'' if ok else ' (time grids differ)'}")
-    limit = args.duration
-    verdict = "faster than real time" if w_gs <= limit else "SLOWER than real time"
-    print(f"  shipped master: {w_gs:.2f} s wall for {args.duration:g} s simulated: {verdict} (limit {limit:g} s)")
+    rate = w_gs / simulated
+    print(f"  shipped master (compiled, Gauss-Seidel): {rate:.3f} s wall per simulated s; target <= "
+          f"{TARGET_S_PER_S} -> {'PASS' if rate <= TARGET_S_PER_S else 'FAIL'}; master / bare C loop "
+          f"{w_gs / w_bare:.2f}, Python loop / compiled loop {w_py / w_gs:.2f}")
     return 0
 
 

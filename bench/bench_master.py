@@ -1,12 +1,18 @@
-"""Benchmark: the master's own overhead per communication step (two FMUs, two connections, ten logged
-variables), beside fmpy's high-level FMU2Slave calls and beside libcosim (libcosimpy), each pinned to
-one core with ``taskset -c 0``, in one run.
+"""Benchmark: the master's own overhead per communication step (two FMUs, two connections, the default
+job's 13 logged variables), its compiled loop and its Python reference loop beside the bare loop that only
+calls fmi2DoStep (``bench/bare_loop.py``), fmpy's high-level FMU2Slave calls and libcosim (libcosimpy),
+each in its own process pinned to one core with ``taskset -c 0``, in one run.
 
-    python bench/bench_master.py [--steps 100000]
+    python bench/bench_master.py [--steps 100000] [--repeat 3]
 
-overhead per step = wall time per step - time the FMUs themselves compute per step. The FMUs' compute
-time is measured by running the same master with ``n_substeps = 2`` in both FMUs: the difference is one
-more internal RK4 step of each FMU, i.e. exactly what they compute per communication step.
+overhead per step = wall time per step - wall time per step of the bare doStep loop in C (the FMUs'
+own work plus one C call each). The set-up of a run (FMU extraction, instantiation, initialisation) is
+not counted: a master's (and libcosim's) time per step is the difference between a run of ``--steps``
+steps and one of 2000, over the difference of their lengths. Each figure is the minimum over ``--repeat`` runs (the machine is shared:
+the minimum is the run least disturbed), and the ratios to the bare loop are printed as well, since
+they move less with the load than the absolute times. The FMUs' compute time is also estimated by
+running the compiled master with ``n_substeps = 2`` in both FMUs: the difference is one more internal
+RK4 step of each FMU, i.e. what they compute per communication step.
 """
 from __future__ import annotations
 
@@ -21,17 +27,20 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-LOGGED = ["mechanical.y_p", "mechanical.a_yp", "mechanical.theta_p", "mechanical.w_p", "mechanical.N_mesh",
-          "mechanical.w_m", "electrical.T_e", "electrical.i_as", "electrical.i_bs", "electrical.i_cs"]
+DEFAULT = ROOT / "study" / "scenarios" / "default.toml"
+LOGGED = __import__("tomllib").loads(DEFAULT.read_text())["log"]["variables"]  # the default job's 13
 H = 1e-5
+SHORT = 2000  # steps of the short run whose wall time (the set-up) is subtracted
+TARGET_OVERHEAD_S = 0.5e-6  # issue 12: at most 0.5 us per step for 2 FMUs, 2 connections, 13 logged variables
 
 
-def scenario_text(steps: int, substeps: int = 1) -> str:
+def scenario_text(steps: int, substeps: int = 1, loop: str = "compiled") -> str:
     return f"""
 [simulation]
 step_s = {H}
 duration_s = {steps * H!r}
 order = ["mechanical", "electrical"]
+loop = "{loop}"
 [fmus.mechanical]
 fmu = "GearPair"
 parameters = {{ n_substeps = {substeps} }}
@@ -46,15 +55,32 @@ variables = {json.dumps(LOGGED)}
 """
 
 
-def measure_master(steps: int, substeps: int) -> float:
+def measure_master(steps: int, substeps: int, loop: str) -> float:
+    """Per step, without the set-up (FMU extraction, instantiation, initialisation): the difference of a
+    run of ``steps`` and one of SHORT steps, over the difference of their lengths."""
     from cemg.cosim.cosim_master import run_scenario
     from cemg.cosim.scenario import parse_scenario
 
-    sc = parse_scenario(scenario_text(steps, substeps), source="bench_master.toml")
-    run_scenario(parse_scenario(scenario_text(1000, substeps), source="warmup.toml"), progress=False, write=False)
-    t = time.perf_counter()
-    run_scenario(sc, progress=False, write=False)
-    return (time.perf_counter() - t) / steps
+    def wall(n):
+        sc = parse_scenario(scenario_text(n, substeps, loop), source="bench_master.toml")
+        t = time.perf_counter()
+        run_scenario(sc, progress=False, write=False)
+        return time.perf_counter() - t
+
+    wall(SHORT)  # warm-up (imports, FMU extraction caches)
+    short = wall(SHORT)
+    return (wall(steps) - short) / (steps - SHORT)
+
+
+def measure_bare(steps: int, loop: str) -> float:
+    from bare_loop import bare_compiled, bare_python
+
+    from cemg.cosim.scenario import parse_scenario
+
+    sc = parse_scenario(scenario_text(steps), source="bench_bare.toml")
+    bare = bare_compiled if loop == "compiled" else bare_python
+    bare(sc, 1000)  # warm-up
+    return bare(sc, steps) / steps
 
 
 def measure_fmpy_high_level(steps: int) -> float:
@@ -100,43 +126,69 @@ def measure_fmpy_high_level(steps: int) -> float:
 
 
 def measure_libcosim(steps: int) -> float:
+    """Per step, without set-up, as measure_master: stepping plus the retrieval of the logged samples."""
     from libcosim_runner import run_libcosim
 
     from cemg.fmus.builder import ensure_fmu
 
     fmus = {"mechanical": ensure_fmu("GearPair"), "electrical": ensure_fmu("InductionMotor")}
     conns = [("electrical.T_e", "mechanical.T_e"), ("mechanical.w_m", "electrical.w_m")]
-    t = time.perf_counter()
-    run_libcosim(fmus, {}, conns, LOGGED, H, steps)
-    return (time.perf_counter() - t) / steps
+
+    def wall(n):
+        t = time.perf_counter()
+        run_libcosim(fmus, {}, conns, LOGGED, H, n)
+        return time.perf_counter() - t
+
+    wall(SHORT)
+    short = wall(SHORT)
+    return (wall(steps) - short) / (steps - SHORT)
+
+
+MODES = {  # mode -> (label, what it runs)
+    "bare_c": ("bare fmi2DoStep loop, C (reference)", lambda n: measure_bare(n, "compiled")),
+    "bare_py": ("bare fmi2DoStep loop, Python ctypes", lambda n: measure_bare(n, "python")),
+    "master": ("cemg master, compiled loop (default)", lambda n: measure_master(n, 1, "compiled")),
+    "master_py": ("cemg master, Python loop (reference)", lambda n: measure_master(n, 1, "python")),
+    "fmpy": ("fmpy FMU2Slave high-level", measure_fmpy_high_level),
+    "libcosim": ("libcosim (libcosimpy, time-series observer)", measure_libcosim),
+    "master2": ("", lambda n: measure_master(n, 2, "compiled")),
+}
 
 
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=100_000)
-    p.add_argument("--mode", choices=["master", "master2", "fmpy", "libcosim"], help=argparse.SUPPRESS)
+    p.add_argument("--repeat", type=int, default=3, help="runs of each measurement; the minimum is reported")
+    p.add_argument("--mode", choices=list(MODES), help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.mode:
-        fn = {"master": lambda: measure_master(args.steps, 1), "master2": lambda: measure_master(args.steps, 2),
-              "fmpy": lambda: measure_fmpy_high_level(args.steps), "libcosim": lambda: measure_libcosim(args.steps)}
-        print(json.dumps({"per_step_s": fn[args.mode]()}))
+        print(json.dumps({"per_step_s": MODES[args.mode][1](args.steps)}))
         return
+    from cemg.cosim.stepper import library
     from cemg.fmus.builder import ensure_fmu
 
-    ensure_fmu("GearPair"), ensure_fmu("InductionMotor")
-    res = {}
-    for mode in ("master", "master2", "fmpy", "libcosim"):
-        out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", mode, "--steps", str(args.steps)],
-                             capture_output=True, text=True, check=True)
-        res[mode] = json.loads(out.stdout.strip().splitlines()[-1])["per_step_s"]
-    compute = res["master2"] - res["master"]
+    ensure_fmu("GearPair"), ensure_fmu("InductionMotor"), library()
+    res = {mode: [] for mode in MODES}
+    for _ in range(args.repeat):  # interleaved, so that a burst of load hits every mode alike
+        for mode in MODES:
+            out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", mode, "--steps",
+                                  str(args.steps)], capture_output=True, text=True, check=True)
+            res[mode].append(json.loads(out.stdout.strip().splitlines()[-1])["per_step_s"])
+    best = {mode: min(v) for mode, v in res.items()}
+    bare = best["bare_c"]
     print(f"steps per run: {args.steps}, two FMUs, two connections, {len(LOGGED)} logged variables, "
-          f"each measurement pinned to core 0 (taskset -c 0)")
-    print(f"FMU compute per step (both FMUs, from n_substeps 2 - 1): {compute * 1e6:6.2f} us")
-    for mode, label in (("master", "cemg master (raw ctypes, log rows)"), ("fmpy", "fmpy FMU2Slave high-level"),
-                        ("libcosim", "libcosim (libcosimpy, time-series observer)")):
-        print(f"{label:45s} wall {res[mode] * 1e6:6.2f} us/step   overhead {(res[mode] - compute) * 1e6:6.2f} us/step")
-    print(f"master overhead target: <= 5 us/step -> {'PASS' if res['master'] - compute <= 5e-6 else 'FAIL'}")
+          f"each measurement in its own process pinned to core 0 (taskset -c 0), minimum of {args.repeat} runs; "
+          f"load average {' '.join(f'{x:.2f}' for x in __import__('os').getloadavg())}")
+    print(f"FMU compute per step (both FMUs, from n_substeps 2 - 1, compiled master): "
+          f"{(best['master2'] - best['master']) * 1e6:6.2f} us")
+    print(f"{'':46s} {'wall us/step':>12s} {'overhead us/step':>17s} {'wall / bare C':>14s}")
+    for mode, (label, _) in MODES.items():
+        if label:
+            print(f"{label:46s} {best[mode] * 1e6:12.2f} {(best[mode] - bare) * 1e6:17.2f} {best[mode] / bare:14.2f}")
+    over = best["master"] - bare
+    print(f"master overhead (compiled loop - bare C loop): {over * 1e6:.2f} us/step; target <= "
+          f"{TARGET_OVERHEAD_S * 1e6:.1f} us/step -> {'PASS' if over <= TARGET_OVERHEAD_S else 'FAIL'}; "
+          f"wall of the Python loop / the compiled loop: {best['master_py'] / best['master']:.2f}")
 
 
 if __name__ == "__main__":

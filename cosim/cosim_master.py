@@ -234,15 +234,16 @@ def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_
     steps = [(u.doStep, u.component, u.getReal, vr.ctypes.data if vr is not None else 0, nv, off,
               [(tu.setReal, tu.component, tvr.ctypes.data, tn, toff, tu, affine)
                for tu, tvr, tn, toff, affine in plan.sets[u.alias]], u,
-              *((plan.feeds[u.alias][0].ctypes.data, *plan.feeds[u.alias][1:]) if u.alias in plan.feeds else (0, 0, 0)))
+              u.setReal, *((plan.feeds[u.alias][0].ctypes.data, *plan.feeds[u.alias][1:]) if u.alias in plan.feeds
+                           else (0, 0, 0)))
              for (u, vr, nv, off) in plan.gets]
     row, in_row = addr, in_addr
     if algorithm == "gauss-seidel":
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u, in_vr, n_in, in_at in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
                 if n_in:
-                    s = u.setReal(comp, in_vr, n_in, in_row + in_at)
+                    s = set_in(comp, in_vr, n_in, in_row + in_at)
                     if s > 1:
                         raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
@@ -261,9 +262,9 @@ def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_
     else:  # Jacobi: every FMU steps on the values of the previous communication point
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u, in_vr, n_in, in_at in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
                 if n_in:
-                    s = u.setReal(comp, in_vr, n_in, in_row + in_at)
+                    s = set_in(comp, in_vr, n_in, in_row + in_at)
                     if s > 1:
                         raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
@@ -328,6 +329,44 @@ def _versions() -> dict:
     return out
 
 
+def _read_fmus(sc: Scenario) -> tuple[dict, dict]:
+    """(alias -> .fmu path, alias -> fmpy ModelDescription) of a scenario's FMUs, checked by ``validate``."""
+    from fmpy import read_model_description
+
+    paths = {a: resolve_fmu(sc, a) for a in sc.fmus}
+    descriptions = {}
+    for alias, path in paths.items():
+        try:
+            md = read_model_description(str(path))
+        except Exception as exc:
+            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not a readable FMU ({exc})") from None
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 co-simulation FMU "
+                                              f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
+        descriptions[alias] = md
+    validate(sc, descriptions)
+    return paths, descriptions
+
+
+def _start_units(sc: Scenario, paths: dict, descriptions: dict, workdir: Path, units: dict,
+                 profile: InputProfile | None = None) -> None:
+    """Instantiate and initialise the FMUs into ``units`` (alias -> FMUUnit, in stepping order; filled as
+    they are made, so that the caller frees every one made before a failure)."""
+    for alias in sc.order:
+        units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
+    for u in units.values():
+        spec = sc.fmus[u.alias]
+        u.call("fmi2SetupExperiment", u.slave.setupExperiment, None, sc.start_time_s)
+        u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
+        for name, value in {**spec.parameters, **spec.inputs}.items():
+            u.set_start(name, value)
+        if profile is not None:  # the profile's values at t0, as fmpy applies its Input before initialising
+            for q, value in zip(profile.names, profile.at(np.array([sc.start_time_s]))[0]):
+                if q.split(".")[0] == u.alias:
+                    u.set_start(q.split(".", 1)[1], float(value))
+        u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
+
+
 def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
                  write: bool = True, loop: str | None = None) -> pd.DataFrame:
     """Run a scenario; returns the logged window as a DataFrame (``time`` in s, one column per logged
@@ -344,20 +383,7 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
         stem = Path(sc.source).stem if sc.source != "<string>" else "run"
         out_path = Path("results") / f"{stem}.parquet"
 
-    from fmpy import read_model_description
-
-    paths = {a: resolve_fmu(sc, a) for a in sc.fmus}
-    descriptions = {}
-    for alias, path in paths.items():
-        try:
-            md = read_model_description(str(path))
-        except Exception as exc:
-            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not a readable FMU ({exc})") from None
-        if md.fmiVersion != "2.0" or md.coSimulation is None:
-            raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 co-simulation FMU "
-                                              f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
-        descriptions[alias] = md
-    validate(sc, descriptions)
+    paths, descriptions = _read_fmus(sc)
     loop = sc.loop if loop is None else loop
     if loop not in LOOPS:
         raise ValueError(f"run_scenario: loop = {loop!r}; allowed: {list(LOOPS)}")
@@ -386,19 +412,7 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
     log = None
     failure = None
     try:
-        for alias in sc.order:
-            units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
-        for u in units.values():
-            spec = sc.fmus[u.alias]
-            u.call("fmi2SetupExperiment", u.slave.setupExperiment, None, t0)
-            u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
-            for name, value in {**spec.parameters, **spec.inputs}.items():
-                u.set_start(name, value)
-            if profile is not None:  # the profile's values at t0, as fmpy applies its Input before initialising
-                for q, value in zip(profile.names, profile.at(np.array([t0]))[0]):
-                    if q.split(".")[0] == u.alias:
-                        u.set_start(q.split(".", 1)[1], float(value))
-            u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
+        _start_units(sc, paths, descriptions, workdir, units, profile)
         plan = _make_plan(sc, units, profile, loop)
         ncol = len(plan.columns)
         log = np.full((n_log, ncol), np.nan)

@@ -1,0 +1,61 @@
+"""The reference the master's benchmarks measure against: the same FMUs, instantiated and initialised by
+the master, stepped by a loop that only calls ``fmi2DoStep`` (no fmi2GetReal, no fmi2SetReal, no log).
+
+- ``bare_compiled``: the master's compiled loop (``cosim/stepper.c``) given a plan without outputs,
+  connections or inputs: a C loop of indirect ``fmi2DoStep`` calls, i.e. what the FMUs cost themselves
+  plus one C call each. The master's overhead per step is its wall time minus this one's.
+- ``bare_python``: ``for n: t = t0 + n*h; doStep_1(c_1, t, h, 1); doStep_2(...)`` through ctypes (the
+  issue's "bare loop that only calls fmi2DoStep").
+"""
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from cemg.cosim import cosim_master as cm
+
+
+@contextmanager
+def started_units(sc):
+    """The scenario's FMUs, instantiated and initialised by the master (alias -> FMUUnit), freed after."""
+    paths, descriptions = cm._read_fmus(sc)
+    workdir = Path(tempfile.mkdtemp(prefix="cemg_bench_"))
+    units: dict = {}
+    try:
+        cm._start_units(sc, paths, descriptions, workdir, units)
+        yield units
+    finally:
+        for u in units.values():
+            u.free()
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+def bare_compiled(sc, n_steps: int, block: int = 2500) -> float:
+    """Wall seconds of ``n_steps`` doStep-only steps from C, in blocks as the master runs them."""
+    with started_units(sc) as units:
+        plan = cm._Plan(columns=[], gets=[(u, None, 0, 0) for u in units.values()], sets={a: [] for a in units},
+                        loop="compiled")
+        row = np.zeros(1)
+        t = time.perf_counter()
+        for a in range(0, n_steps, block):
+            cm._run_steps(plan, "gauss-seidel", sc.start_time_s, sc.step_s, a, min(a + block, n_steps), row.ctypes.data, 0)
+        return time.perf_counter() - t
+
+
+def bare_python(sc, n_steps: int) -> float:
+    """Wall seconds of ``n_steps`` doStep-only steps from a Python loop through ctypes."""
+    with started_units(sc) as units:
+        calls = [(u.doStep, u.component) for u in units.values()]
+        t0, h = sc.start_time_s, sc.step_s
+        t = time.perf_counter()
+        for n in range(n_steps):
+            tn = t0 + n * h
+            for do_step, comp in calls:
+                if do_step(comp, tn, h, 1) > 1:
+                    raise RuntimeError(f"bare loop: fmi2DoStep failed at t = {tn} s")
+        return time.perf_counter() - t
