@@ -132,7 +132,7 @@ def load_profile(sc: Scenario, descriptions: dict, fmu_inputs: dict | None = Non
         hi = float(v.max) if v.max is not None else np.inf
         out = np.flatnonzero((values < lo) | (values > hi))
         if out.size:
-            raise sc.err("inputs.file", f"{name}: column {q!r} row {out[0] + 1} = {values[out[0]]!r} {v.unit or ''} "
+            raise sc.err("inputs.file", f"{name}: column {q!r} row {out[0] + 1} = {float(values[out[0]])!r} {v.unit or ''} "
                                         f"is out of the declared range [{lo:g}, {hi:g}]")
     names = sorted(given, key=lambda q: order[q.split(".")[0]])  # grouped by FMU, in stepping order
     values = np.column_stack([_numeric(sc, name, q, table[q]) for q in names])
