@@ -99,7 +99,18 @@ fmi2Status layer_check_finite(ModelInstance *m, const double *x, size_t n, const
     return fmi2OK;
 }
 
+/* The getters and setters run at every communication step, so the lookup is a binary search over the
+ * model's table, which the project's models list in increasing value reference; a miss (an unknown value
+ * reference, or a table out of order) falls back to the linear scan, so the answer never depends on the
+ * order: a hit is always the entry with that value reference and type (unique per base type apart from aliases of one value, FMI 2.0.4 section 2.2.7). */
 static const VarInfo *find_var(fmi2ValueReference vr, VarType type) {
+    size_t lo = 0, hi = MODEL_N_VARIABLES;
+    while (lo < hi) {  /* first entry with vr >= the one asked for, if the table is sorted */
+        const size_t mid = lo + (hi - lo) / 2;
+        if (MODEL_VARIABLES[mid].vr < vr) lo = mid + 1; else hi = mid;
+    }
+    for (size_t i = lo; i < MODEL_N_VARIABLES && MODEL_VARIABLES[i].vr == vr; i++)
+        if (MODEL_VARIABLES[i].type == type) return &MODEL_VARIABLES[i];
     for (size_t i = 0; i < MODEL_N_VARIABLES; i++)
         if (MODEL_VARIABLES[i].vr == vr && MODEL_VARIABLES[i].type == type) return &MODEL_VARIABLES[i];
     return NULL;
