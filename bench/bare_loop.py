@@ -59,3 +59,30 @@ def bare_python(sc, n_steps: int) -> float:
                 if do_step(comp, tn, h, 1) > 1:
                     raise RuntimeError(f"bare loop: fmi2DoStep failed at t = {tn} s")
         return time.perf_counter() - t
+
+
+def stepping_interleaved(sc, n_steps: int, repeat: int, block: int = 2500) -> dict:
+    """Seconds per step of the stepping alone (no set-up, no results file) on one set of started FMUs,
+    the bare doStep loop in C and the master's plan (every output and connection of the scenario) in the
+    compiled and the Python loop, interleaved ``repeat`` times; the minimum of each. The FMUs go on from
+    where the previous run stopped (communication points keep counting up), so every run steps the same
+    model."""
+    from cemg.cosim.cosim_master import _make_plan
+
+    with started_units(sc) as units:
+        plans = {"bare_c": cm._Plan(columns=[], gets=[(u, None, 0, 0) for u in units.values()],
+                                    sets={a: [] for a in units}, loop="compiled"),
+                 "master": _make_plan(sc, units, None, "compiled"),
+                 "master_py": _make_plan(sc, units, None, "python")}
+        log = np.zeros((block, len(plans["master"].columns)))
+        row = 8 * log.shape[1]
+        best = {name: np.inf for name in plans}
+        n0 = 0
+        for _ in range(repeat):
+            for name, plan in plans.items():
+                t = time.perf_counter()
+                for a in range(n0, n0 + n_steps, block):
+                    cm._run_steps(plan, sc.algorithm, sc.start_time_s, sc.step_s, a, a + block, log.ctypes.data, row)
+                best[name] = min(best[name], (time.perf_counter() - t) / n_steps)
+                n0 += n_steps
+        return best

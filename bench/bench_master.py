@@ -72,6 +72,15 @@ def measure_master(steps: int, substeps: int, loop: str) -> float:
     return (wall(steps) - short) / (steps - SHORT)
 
 
+def measure_interleaved(steps: int, repeat: int) -> dict:
+    from bare_loop import stepping_interleaved
+
+    from cemg.cosim.scenario import parse_scenario
+
+    sc = parse_scenario(scenario_text(steps), source="bench_interleaved.toml")
+    return stepping_interleaved(sc, steps - steps % 2500 or 2500, repeat)
+
+
 def measure_bare(steps: int, loop: str) -> float:
     from bare_loop import bare_compiled, bare_python
 
@@ -159,8 +168,11 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=100_000)
     p.add_argument("--repeat", type=int, default=3, help="runs of each measurement; the minimum is reported")
-    p.add_argument("--mode", choices=list(MODES), help=argparse.SUPPRESS)
+    p.add_argument("--mode", choices=[*MODES, "interleaved"], help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.mode == "interleaved":
+        print(json.dumps(measure_interleaved(args.steps, args.repeat)))
+        return
     if args.mode:
         print(json.dumps({"per_step_s": MODES[args.mode][1](args.steps)}))
         return
@@ -189,6 +201,16 @@ def main() -> None:
     print(f"master overhead (compiled loop - bare C loop): {over * 1e6:.2f} us/step; target <= "
           f"{TARGET_OVERHEAD_S * 1e6:.1f} us/step -> {'PASS' if over <= TARGET_OVERHEAD_S else 'FAIL'}; "
           f"wall of the Python loop / the compiled loop: {best['master_py'] / best['master']:.2f}")
+    # the same comparison within one process on one set of FMUs, the loops interleaved block after block
+    # of runs (a burst of load from other processes hits all three alike): the stepping alone
+    out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", "interleaved", "--steps",
+                          str(args.steps), "--repeat", str(max(args.repeat, 5))], capture_output=True, text=True, check=True)
+    inter = json.loads(out.stdout.strip().splitlines()[-1])
+    over_i = inter["master"] - inter["bare_c"]
+    print(f"one process, interleaved, stepping only (min of {max(args.repeat, 5)}): bare C {inter['bare_c'] * 1e6:.2f}, "
+          f"compiled {inter['master'] * 1e6:.2f}, Python {inter['master_py'] * 1e6:.2f} us/step; "
+          f"overhead compiled {over_i * 1e6:.2f} us/step -> {'PASS' if over_i <= TARGET_OVERHEAD_S else 'FAIL'}, "
+          f"Python {(inter['master_py'] - inter['bare_c']) * 1e6:.2f} us/step")
 
 
 if __name__ == "__main__":
