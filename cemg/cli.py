@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from cemg.cosim.scenario import LOOPS
 from cemg.fmus.builder import MODELS
 
 
@@ -28,6 +29,7 @@ def _simulate(args) -> int:
     from cemg.cosim.cosim_master import main as master_main
 
     argv = [args.scenario] + (["-o", args.output] if args.output else []) + (["--no-progress"] if args.no_progress else [])
+    argv += ["--loop", args.loop] if args.loop else []
     return master_main(argv)
 
 
@@ -72,6 +74,7 @@ def main(argv=None) -> int:
     s.add_argument("scenario")
     s.add_argument("-o", "--output")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--loop", choices=LOOPS, help="stepping loop (default: the scenario's, else compiled)")
     s.set_defaults(func=_simulate)
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
     sub.add_parser("study", help="the reference study (see cemg study --help)")

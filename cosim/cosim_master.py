@@ -486,9 +486,10 @@ def main(argv=None) -> int:
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("-o", "--output", help="results file (Parquet); default: the scenario's simulation.output")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--loop", choices=LOOPS, help="stepping loop (default: the scenario's simulation.loop, else compiled)")
     args = p.parse_args(argv)
     try:
-        df = run_scenario(args.scenario, output=args.output, progress=not args.no_progress)
+        df = run_scenario(args.scenario, output=args.output, progress=not args.no_progress, loop=args.loop)
     except (ScenarioError, CosimError, fmu_build.FMUBuildError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
