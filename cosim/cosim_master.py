@@ -270,12 +270,12 @@ def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_
                 s = do_step(comp, t, h, 1)
                 if s > 1:
                     raise _StepFailure(u, "fmi2DoStep", t, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u, *_ in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
                 if nv:
                     s = get(comp, vr, nv, row + off)
                     if s > 1:
                         raise _StepFailure(u, "fmi2GetReal", t + h, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u, *_ in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
                 for set_real, tcomp, tvr, tn, toff, tu, affine in sets:
                     s = set_real(tcomp, tvr, tn, row + toff if affine is None else _affine(affine, row + toff))
                     if s > 1:

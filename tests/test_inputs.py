@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cemg.cosim.cosim_master import run_scenario
+from cemg.cosim.cosim_master import CosimError, run_scenario
 from cemg.cosim.inputs import InputProfile
 from cemg.cosim.results import read_results
 from cemg.cosim.scenario import ScenarioError
@@ -118,6 +118,25 @@ def test_inputs_give_the_same_bits_in_both_loops(tmp_path, algorithm):
     dw = np.diff(runs[1]["gear.w_m"].to_numpy())
     step = np.searchsorted(runs[1]["time"].to_numpy(), 0.002)
     assert dw[:step].max() < 0 < dw[step:].min()
+
+
+def test_a_failing_step_is_reported_alike_by_both_loops(tmp_path):
+    """An FMU that fails in fmi2DoStep while its input follows a profile: the same message (FMU, function,
+    time, step, the FMU's words) and the same rows from both loops."""
+    text = MOTOR.replace('fmu = "InductionMotor"', 'fmu = "InductionMotor"\nparameters = { L_ls = 3e-6, L_lr = 3e-6, '
+                         'L_m = 3e-6 }').replace("duration_s = 0.004", "duration_s = 0.02")
+    errors = []
+    for loop in ("python", "compiled"):
+        (tmp_path / loop).mkdir()
+        with pytest.raises(CosimError) as info:
+            run(tmp_path / loop, text, RAMP, loop=loop)
+        errors.append(info.value)
+    py, c = (str(e).replace(str(tmp_path / loop), "X") for e, loop in zip(errors, ("python", "compiled")))
+    assert py == c and "FMU 'motor'" in c and "from fmi2DoStep at t = " in c and "non-finite" in c, c
+    (dp, mp), (dc, mc) = (read_results(e.results_path) for e in errors)
+    assert 0 < mc["rows"] == mp["rows"] < 2000 and mc["stopped_at_s"] == mp["stopped_at_s"]
+    for col in dp.columns:
+        assert np.array_equal(dp[col].to_numpy(), dc[col].to_numpy()), col
 
 
 def test_csv_and_parquet_tables_give_the_same_run(tmp_path):
