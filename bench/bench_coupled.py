@@ -5,7 +5,7 @@ loop and Python reference loop, Gauss-Seidel as shipped, and the compiled loop i
 bare loop that only calls fmi2DoStep (``bench/bare_loop.py``, in C and in Python) and libcosim
 (libcosimpy) running the same two FMUs with the same parameters and connections, in the same run.
 
-    python bench/bench_coupled.py [--settle 1.0] [--duration 4.0] [--cpu 0]
+    python bench/bench_coupled.py [--settle 1.0] [--duration 4.0] [--cpu 0] [--repeat 2]
 
 Prints the wall time of each (the master's includes its set-up: what ``cemg run`` waits for), wall per
 simulated second, its ratio to the bare C loop (the ratios move less than the absolute times on a
@@ -112,6 +112,8 @@ def main(argv=None) -> int:
     p.add_argument("--settle", type=float, default=1.0, help="simulated settling seconds, not logged (default 1)")
     p.add_argument("--duration", type=float, default=4.0, help="simulated logged seconds (default 4)")
     p.add_argument("--cpu", type=int, default=0, help="the one core to run on (default 0)")
+    p.add_argument("--repeat", type=int, default=2,
+                   help="runs of the compiled master and the bare C loop, interleaved; the minimum of each (default 2)")
     args = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.cpu})
@@ -125,11 +127,14 @@ def main(argv=None) -> int:
           f"InductionMotor + GearPair, one core (cpu {args.cpu}); load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     master_run(0.0, 0.05, "gauss-seidel", "compiled")    # warm-up (FMU extraction, imports, the compiled loop)
-    w_gs, df_gs, sc = master_run(args.settle, args.duration, "gauss-seidel", "compiled")
+    w_gs = w_bare = np.inf
+    for _ in range(args.repeat):  # the shipped master and its reference, interleaved; the least disturbed run
+        wall, df_gs, sc = master_run(args.settle, args.duration, "gauss-seidel", "compiled")
+        w_gs = min(w_gs, wall)
+        w_bare = min(w_bare, bare_compiled(sc, n))
     w_py, df_py, _ = master_run(args.settle, args.duration, "gauss-seidel", "python")
     w_j, df_j, _ = master_run(args.settle, args.duration, "jacobi", "compiled")
     same = all(np.array_equal(df_gs[c].to_numpy(), df_py[c].to_numpy()) for c in df_gs.columns)
-    w_bare = bare_compiled(sc, n)
     w_bare_py = bare_python(sc, n)
     print(f"  logged at every step of the {args.duration:g} s: {len(sc.log)} variables ({', '.join(sc.log)})")
     rows = [("bare fmi2DoStep loop, C (reference)", w_bare), ("bare fmi2DoStep loop, Python ctypes", w_bare_py),
