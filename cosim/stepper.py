@@ -24,7 +24,7 @@ from pathlib import Path
 from cemg.fmus import builder as fmu_build
 
 SOURCE = Path(__file__).with_name("stepper.c")
-C_FLAGS = "-O2 -ffp-contract=off -Wall -Wextra"  # GCC/Clang; MSVC contracts nothing without /fp:contract
+C_FLAGS = "-ffp-contract=off -Wall -Wextra"  # GCC/Clang (Release adds -O3); MSVC contracts nothing without /fp:contract
 CMAKE_LISTS = """cmake_minimum_required(VERSION 3.18)
 project(cemg_stepper C)
 add_library(cemg_stepper SHARED stepper.c)
