@@ -86,7 +86,7 @@ def _advance(j: np.ndarray, go, m: int) -> np.ndarray:
         j = j + step
 
 
-def load_profile(sc: Scenario, descriptions: dict, fmu_inputs: dict | None = None) -> InputProfile | None:
+def load_profile(sc: Scenario, descriptions: dict) -> InputProfile | None:
     """Read and check the scenario's ``[inputs]`` table against the FMUs' model descriptions; None without one."""
     if sc.input_file is None:
         return None
