@@ -20,6 +20,12 @@ import numpy as np
 from cemg.cosim import cosim_master as cm
 
 
+def clock() -> np.ndarray:
+    """[wall, CPU] seconds now: differences give the wall time and the CPU time this process used. On a
+    shared machine the wall time includes the time other processes held the core; the CPU time does not."""
+    return np.array([time.perf_counter(), time.process_time()])
+
+
 @contextmanager
 def started_units(sc):
     """The scenario's FMUs, instantiated and initialised by the master (alias -> FMUUnit), freed after."""
@@ -36,33 +42,33 @@ def started_units(sc):
 
 
 def bare_compiled(sc, n_steps: int, block: int = 2500) -> float:
-    """Wall seconds of ``n_steps`` doStep-only steps from C, in blocks as the master runs them."""
+    """[wall, CPU] seconds of ``n_steps`` doStep-only steps from C, in blocks as the master runs them."""
     with started_units(sc) as units:
         plan = cm._Plan(columns=[], gets=[(u, None, 0, 0) for u in units.values()], sets={a: [] for a in units},
                         loop="compiled")
         row = np.zeros(1)
-        t = time.perf_counter()
+        t = clock()
         for a in range(0, n_steps, block):
             cm._run_steps(plan, "gauss-seidel", sc.start_time_s, sc.step_s, a, min(a + block, n_steps), row.ctypes.data, 0)
-        return time.perf_counter() - t
+        return clock() - t
 
 
 def bare_python(sc, n_steps: int) -> float:
-    """Wall seconds of ``n_steps`` doStep-only steps from a Python loop through ctypes."""
+    """[wall, CPU] seconds of ``n_steps`` doStep-only steps from a Python loop through ctypes."""
     with started_units(sc) as units:
         calls = [(u.doStep, u.component) for u in units.values()]
         t0, h = sc.start_time_s, sc.step_s
-        t = time.perf_counter()
+        t = clock()
         for n in range(n_steps):
             tn = t0 + n * h
             for do_step, comp in calls:
                 if do_step(comp, tn, h, 1) > 1:
                     raise RuntimeError(f"bare loop: fmi2DoStep failed at t = {tn} s")
-        return time.perf_counter() - t
+        return clock() - t
 
 
 def stepping_interleaved(sc, n_steps: int, repeat: int, block: int = 2500) -> dict:
-    """Seconds per step of the stepping alone (no set-up, no results file) on one set of started FMUs,
+    """[wall, CPU] seconds per step of the stepping alone (no set-up, no results file) on one set of started FMUs,
     the bare doStep loop in C and the master's plan (every output and connection of the scenario) in the
     compiled and the Python loop, interleaved ``repeat`` times; the minimum of each. The FMUs go on from
     where the previous run stopped (communication points keep counting up), so every run steps the same
@@ -76,13 +82,13 @@ def stepping_interleaved(sc, n_steps: int, repeat: int, block: int = 2500) -> di
                  "master_py": _make_plan(sc, units, None, "python")}
         log = np.zeros((block, len(plans["master"].columns)))
         row = 8 * log.shape[1]
-        best = {name: np.inf for name in plans}
+        best = {name: np.full(2, np.inf) for name in plans}
         n0 = 0
         for _ in range(repeat):
             for name, plan in plans.items():
-                t = time.perf_counter()
+                t = clock()
                 for a in range(n0, n0 + n_steps, block):
                     cm._run_steps(plan, sc.algorithm, sc.start_time_s, sc.step_s, a, a + block, log.ctypes.data, row)
-                best[name] = min(best[name], (time.perf_counter() - t) / n_steps)
+                best[name] = np.minimum(best[name], (clock() - t) / n_steps)
                 n0 += n_steps
-        return best
+        return {name: b.tolist() for name, b in best.items()}

@@ -7,7 +7,7 @@ bare loop that only calls fmi2DoStep (``bench/bare_loop.py``, in C and in Python
 
     python bench/bench_coupled.py [--settle 1.0] [--duration 4.0] [--cpu 0] [--repeat 2]
 
-Prints the wall time of each (the master's includes its set-up: what ``cemg run`` waits for), wall per
+Prints the wall and CPU time of each (the master's includes its set-up: what ``cemg run`` waits for), per
 simulated second, its ratio to the bare C loop (the ratios move less than the absolute times on a
 shared machine), and how far apart the results are (libcosim's fixed-step algorithm steps every FMU on
 the values of the previous communication point, which is the master's Jacobi; Gauss-Seidel differs from
@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bare_loop import bare_compiled, bare_python, clock  # noqa: E402
 from cemg.fmus import builder as fmu_build  # noqa: E402
 from cemg.cosim.cosim_master import run_scenario  # noqa: E402
 from cemg.cosim.scenario import parse_scenario  # noqa: E402
@@ -50,9 +51,9 @@ def scenario(settle: float, duration: float, algorithm: str = "gauss-seidel", lo
 
 def master_run(settle: float, duration: float, algorithm: str, loop: str):
     sc = scenario(settle, duration, algorithm, loop)
-    t0 = time.perf_counter()
+    t0 = clock()
     df = run_scenario(sc, write=False, progress=False)
-    return time.perf_counter() - t0, df, sc
+    return clock() - t0, df, sc
 
 
 def libcosim_run(duration: float, sc):
@@ -92,11 +93,11 @@ def libcosim_run(duration: float, sc):
     for q in sc.log:
         a, v = q.split(".", 1)
         obs.start_time_series(idx[a], refs[a][v], CosimVariableType.REAL)
-    t0 = time.perf_counter()
+    t0 = clock()
     if not ex.simulate_until(n * H_NS):
         raise RuntimeError("libcosim: simulate_until failed")
-    wall = time.perf_counter() - t0
-    setup = t0 - t_setup
+    wall = clock() - t0
+    setup = t0[0] - t_setup
     t1 = time.perf_counter()
     data = {}
     for q in sc.log:
@@ -117,7 +118,6 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.cpu})
-    from bare_loop import bare_compiled, bare_python
 
     for name in fmu_build.MODELS:
         fmu_build.ensure_fmu(name)
@@ -127,11 +127,11 @@ def main(argv=None) -> int:
           f"InductionMotor + GearPair, one core (cpu {args.cpu}); load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     master_run(0.0, 0.05, "gauss-seidel", "compiled")    # warm-up (FMU extraction, imports, the compiled loop)
-    w_gs = w_bare = np.inf
+    w_gs = w_bare = np.full(2, np.inf)  # [wall, CPU] s
     for _ in range(args.repeat):  # the shipped master and its reference, interleaved; the least disturbed run
         wall, df_gs, sc = master_run(args.settle, args.duration, "gauss-seidel", "compiled")
-        w_gs = min(w_gs, wall)
-        w_bare = min(w_bare, bare_compiled(sc, n))
+        w_gs = np.minimum(w_gs, wall)
+        w_bare = np.minimum(w_bare, bare_compiled(sc, n))
     w_py, df_py, _ = master_run(args.settle, args.duration, "gauss-seidel", "python")
     w_j, df_j, _ = master_run(args.settle, args.duration, "jacobi", "compiled")
     same = all(np.array_equal(df_gs[c].to_numpy(), df_py[c].to_numpy()) for c in df_gs.columns)
@@ -146,9 +146,13 @@ def main(argv=None) -> int:
     except Exception as exc:  # libcosimpy is an optional (test) dependency
         lc = None
         print(f"  libcosim: not run ({exc})")
-    print(f"  {'':44s} {'wall (s)':>9s} {'wall/simulated':>15s} {'us per step':>12s} {'wall / bare C':>14s}")
-    for name, wall in rows:
-        print(f"  {name:44s} {wall:9.2f} {wall / simulated:15.3f} {wall / n * 1e6:12.2f} {wall / w_bare:14.2f}")
+    print("  wall: elapsed time; CPU: the time the process ran (on a shared machine the wall time also counts "
+          "the time other processes held the core)")
+    print(f"  {'':44s} {'wall (s)':>9s} {'CPU (s)':>8s} {'wall/simulated':>15s} {'CPU/simulated':>14s} "
+          f"{'CPU us/step':>12s} {'wall/bare C':>12s} {'CPU/bare C':>11s}")
+    for name, (wall, cpu) in rows:
+        print(f"  {name:44s} {wall:9.2f} {cpu:8.2f} {wall / simulated:15.3f} {cpu / simulated:14.3f} "
+              f"{cpu / n * 1e6:12.2f} {wall / w_bare[0]:12.2f} {cpu / w_bare[1]:11.2f}")
     print(f"  compiled and Python loop results bit-identical: {same}")
     if lc is not None:
         print(f"  (libcosim set-up {setup_lc:.2f} s and sample retrieval {fetch_lc:.2f} s not included)")
@@ -163,9 +167,11 @@ def main(argv=None) -> int:
             print(f"  {col:18s}: RMS(libcosim - master Jacobi)/RMS {d_j:.1e}, RMS(Gauss-Seidel - Jacobi)/RMS "
                   f"{d_gs:.1e}{'' if ok else ' (time grids differ)'}")
     rate = w_gs / simulated
-    print(f"  shipped master (compiled, Gauss-Seidel): {rate:.3f} s wall per simulated s; target <= "
-          f"{TARGET_S_PER_S} -> {'PASS' if rate <= TARGET_S_PER_S else 'FAIL'}; master / bare C loop "
-          f"{w_gs / w_bare:.2f}, Python loop / compiled loop {w_py / w_gs:.2f}")
+    print(f"  shipped master (compiled, Gauss-Seidel) per simulated s: wall {rate[0]:.3f} s "
+          f"({'PASS' if rate[0] <= TARGET_S_PER_S else 'FAIL'}), CPU {rate[1]:.3f} s "
+          f"({'PASS' if rate[1] <= TARGET_S_PER_S else 'FAIL'}); target <= {TARGET_S_PER_S} s; master / bare C loop: "
+          f"wall {w_gs[0] / w_bare[0]:.2f}, CPU {w_gs[1] / w_bare[1]:.2f}; Python loop / compiled loop: wall "
+          f"{w_py[0] / w_gs[0]:.2f}, CPU {w_py[1] / w_gs[1]:.2f}")
     return 0
 
 

@@ -20,12 +20,13 @@ import argparse
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
+
+from bare_loop import clock  # noqa: E402
 
 DEFAULT = ROOT / "study" / "scenarios" / "default.toml"
 LOGGED = __import__("tomllib").loads(DEFAULT.read_text())["log"]["variables"]  # the default job's 13
@@ -63,9 +64,9 @@ def measure_master(steps: int, substeps: int, loop: str) -> float:
 
     def wall(n):
         sc = parse_scenario(scenario_text(n, substeps, loop), source="bench_master.toml")
-        t = time.perf_counter()
+        t = clock()
         run_scenario(sc, progress=False, write=False)
-        return time.perf_counter() - t
+        return clock() - t
 
     wall(SHORT)  # warm-up (imports, FMU extraction caches)
     short = wall(SHORT)
@@ -116,7 +117,7 @@ def measure_fmpy_high_level(steps: int) -> float:
     m_out = [mvr["w_m"]] + [mvr[q.split(".")[1]] for q in LOGGED if q.startswith("mechanical.") and q != "mechanical.w_m"]
     e_out = [evr["T_e"]] + [evr[q.split(".")[1]] for q in LOGGED if q.startswith("electrical.") and q != "electrical.T_e"]
     log = np.empty((steps, len(m_out) + len(e_out)))
-    t0 = time.perf_counter()
+    t0 = clock()
     for n in range(steps):
         t = n * H
         mech.doStep(t, H)
@@ -127,7 +128,7 @@ def measure_fmpy_high_level(steps: int) -> float:
         mech.setReal([mvr["T_e"]], [ev[0]])
         log[n, : len(mv)] = mv
         log[n, len(mv):] = ev
-    dt = (time.perf_counter() - t0) / steps
+    dt = (clock() - t0) / steps
     for fmu, _ in units.values():
         fmu.terminate()
         fmu.freeInstance()
@@ -144,9 +145,9 @@ def measure_libcosim(steps: int) -> float:
     conns = [("electrical.T_e", "mechanical.T_e"), ("mechanical.w_m", "electrical.w_m")]
 
     def wall(n):
-        t = time.perf_counter()
+        t = clock()
         run_libcosim(fmus, {}, conns, LOGGED, H, n)
-        return time.perf_counter() - t
+        return clock() - t
 
     wall(SHORT)
     short = wall(SHORT)
@@ -174,8 +175,12 @@ def main() -> None:
         print(json.dumps(measure_interleaved(args.steps, args.repeat)))
         return
     if args.mode:
-        print(json.dumps({"per_step_s": MODES[args.mode][1](args.steps)}))
+        print(json.dumps({"per_step_s": list(MODES[args.mode][1](args.steps))}))
         return
+    import os
+
+    import numpy as np
+
     from cemg.cosim.stepper import library
     from cemg.fmus.builder import ensure_fmu
 
@@ -186,31 +191,43 @@ def main() -> None:
             out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", mode, "--steps",
                                   str(args.steps)], capture_output=True, text=True, check=True)
             res[mode].append(json.loads(out.stdout.strip().splitlines()[-1])["per_step_s"])
-    best = {mode: min(v) for mode, v in res.items()}
+    best = {mode: np.min(v, axis=0) * 1e6 for mode, v in res.items()}  # [wall, CPU] us per step
     bare = best["bare_c"]
     print(f"steps per run: {args.steps}, two FMUs, two connections, {len(LOGGED)} logged variables, "
           f"each measurement in its own process pinned to core 0 (taskset -c 0), minimum of {args.repeat} runs; "
-          f"load average {' '.join(f'{x:.2f}' for x in __import__('os').getloadavg())}")
-    print(f"FMU compute per step (both FMUs, from n_substeps 2 - 1, compiled master): "
-          f"{(best['master2'] - best['master']) * 1e6:6.2f} us")
-    print(f"{'':46s} {'wall us/step':>12s} {'overhead us/step':>17s} {'wall / bare C':>14s}")
+          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print("wall: elapsed time; CPU: the time the process ran (on a shared machine the wall time also counts the "
+          "time other processes held the core)")
+    compute = best["master2"] - best["master"]
+    print(f"FMU compute per step (both FMUs, from n_substeps 2 - 1, compiled master): wall {compute[0]:.2f} us, "
+          f"CPU {compute[1]:.2f} us")
+    print(f"{'us per step':46s} {'wall':>7s} {'CPU':>7s} {'overhead wall':>14s} {'overhead CPU':>13s} "
+          f"{'wall/bare C':>12s} {'CPU/bare C':>11s}")
     for mode, (label, _) in MODES.items():
         if label:
-            print(f"{label:46s} {best[mode] * 1e6:12.2f} {(best[mode] - bare) * 1e6:17.2f} {best[mode] / bare:14.2f}")
+            b, o = best[mode], best[mode] - bare
+            print(f"{label:46s} {b[0]:7.2f} {b[1]:7.2f} {o[0]:14.2f} {o[1]:13.2f} {b[0] / bare[0]:12.2f} "
+                  f"{b[1] / bare[1]:11.2f}")
+    target = TARGET_OVERHEAD_S * 1e6
+
+    def verdict(x):
+        return "PASS" if x <= target else "FAIL"
+
     over = best["master"] - bare
-    print(f"master overhead (compiled loop - bare C loop): {over * 1e6:.2f} us/step; target <= "
-          f"{TARGET_OVERHEAD_S * 1e6:.1f} us/step -> {'PASS' if over <= TARGET_OVERHEAD_S else 'FAIL'}; "
-          f"wall of the Python loop / the compiled loop: {best['master_py'] / best['master']:.2f}")
+    print(f"master overhead (compiled loop - bare C loop): wall {over[0]:.2f} ({verdict(over[0])}), CPU {over[1]:.2f} "
+          f"us/step ({verdict(over[1])}); target <= {target:.1f} us/step; Python loop / compiled loop: wall "
+          f"{best['master_py'][0] / best['master'][0]:.2f}, CPU {best['master_py'][1] / best['master'][1]:.2f}")
     # the same comparison within one process on one set of FMUs, the loops interleaved block after block
     # of runs (a burst of load from other processes hits all three alike): the stepping alone
+    repeat = max(args.repeat, 5)
     out = subprocess.run(["taskset", "-c", "0", sys.executable, __file__, "--mode", "interleaved", "--steps",
-                          str(args.steps), "--repeat", str(max(args.repeat, 5))], capture_output=True, text=True, check=True)
-    inter = json.loads(out.stdout.strip().splitlines()[-1])
-    over_i = inter["master"] - inter["bare_c"]
-    print(f"one process, interleaved, stepping only (min of {max(args.repeat, 5)}): bare C {inter['bare_c'] * 1e6:.2f}, "
-          f"compiled {inter['master'] * 1e6:.2f}, Python {inter['master_py'] * 1e6:.2f} us/step; "
-          f"overhead compiled {over_i * 1e6:.2f} us/step -> {'PASS' if over_i <= TARGET_OVERHEAD_S else 'FAIL'}, "
-          f"Python {(inter['master_py'] - inter['bare_c']) * 1e6:.2f} us/step")
+                          str(args.steps), "--repeat", str(repeat)], capture_output=True, text=True, check=True)
+    inter = {k: np.array(v) * 1e6 for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
+    for i, what in enumerate(("wall", "CPU")):
+        o = inter["master"][i] - inter["bare_c"][i]
+        print(f"one process, interleaved, stepping only ({what}, min of {repeat}): bare C {inter['bare_c'][i]:.2f}, "
+              f"compiled {inter['master'][i]:.2f}, Python {inter['master_py'][i]:.2f} us/step; overhead compiled "
+              f"{o:.2f} us/step ({verdict(o)}), Python {inter['master_py'][i] - inter['bare_c'][i]:.2f} us/step")
 
 
 if __name__ == "__main__":
