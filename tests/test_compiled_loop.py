@@ -120,3 +120,14 @@ def test_broken_stepper_source_gives_the_compilers_message(tmp_path, monkeypatch
         stepper.build()
     assert str(broken) in str(info.value) and "undeclared_t" in str(info.value)
     assert not any((tmp_path / "cache").rglob("cemg_stepper-*"))  # nothing half-built left in the cache
+
+
+def test_an_edited_stepper_source_is_never_served_from_a_stale_build(tmp_path, monkeypatch):
+    """The cached library is named by the hash of its source (and headers and flags): an edited or upgraded
+    stepper.c gets a new build instead of an old library from the cache."""
+    edited = tmp_path / "stepper.c"
+    edited.write_text(stepper.SOURCE.read_text() + "\n/* edited */\n")
+    before = stepper.library_path()
+    monkeypatch.setattr(stepper, "SOURCE", edited)
+    after = stepper.library_path()
+    assert after != before and after.parent == before.parent and stepper.source_hash() in after.name
