@@ -20,6 +20,12 @@
 
 #include "fmi2FunctionTypes.h"
 
+#if defined(_WIN32)
+#define CEMG_EXPORT __declspec(dllexport) /* a DLL exports only what it is told to */
+#else
+#define CEMG_EXPORT __attribute__((visibility("default")))
+#endif
+
 typedef struct {
     fmi2Component component;
     fmi2DoStepTYPE *doStep;
@@ -68,7 +74,7 @@ static int set_link(const cemg_unit *units, const cemg_link *k, const char *row)
 /* Steps n in [n_from, n_to); the outputs of step n go to the row at addr + (n - n_from)*stride, the
  * profile inputs of step n come from inputs + (n - n_from)*input_stride. Returns 0, or 1 with *fail set
  * (the row of the failed step holds what was written before the failure, as in the Python loop). */
-int cemg_run_steps(const cemg_unit *units, size_t n_units, const cemg_link *links, int jacobi, double t0,
+CEMG_EXPORT int cemg_run_steps(const cemg_unit *units, size_t n_units, const cemg_link *links, int jacobi, double t0,
                    double h, long long n_from, long long n_to, char *addr, ptrdiff_t stride, const char *inputs,
                    ptrdiff_t input_stride, cemg_failure *fail) {
     char *row = addr;
