@@ -8,7 +8,7 @@ communication points and set just before each ``fmi2DoStep``.
 The table has a column ``time`` (s, non-decreasing) and one column per input, named ``alias.variable``
 (a Real input of that FMU, neither connected nor given a constant in ``[fmus.<alias>.inputs]``). The value
 set before the step from t_n is the table's value at t_n, as fmpy's ``Input.apply(t_n, after_event=True)``
-gives it for a co-simulation FMU (fmpy 0.3, ``fmpy/simulation.py``; docs/inputs.md):
+gives it for a co-simulation FMU (the class ``fmpy.simulation.Input`` of fmpy 0.3; docs/inputs.md):
 
 - before the first time and after the last the first and last rows are held;
 - ``linear``: ``w0 = (t1 - t)/(t1 - t0)``, ``w1 = 1 - w0``, ``v = w0 v0 + w1 v1`` between the rows
