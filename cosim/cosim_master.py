@@ -8,12 +8,19 @@ inputs of the FMUs after it at once), Jacobi on request (all FMUs step on the pr
 values are exchanged). Inputs are held constant over a step (zero-order hold). The master knows nothing
 of motors or gears: it connects whatever FMUs a scenario names.
 
-Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through ctypes
-function pointers taken from the library that fmpy loaded, with ``void*`` arguments; each FMU writes
-its outputs straight into the preallocated log row (``numpy`` memory), and each connection is a
-``fmi2SetReal`` reading from that row. Nothing in the loop allocates but Python's float for ``t`` (and,
-on a connection that converts units, the float of the converted value, mapped into a scratch value of
-the plan: ``_Plan.affine``). FMI 3.0 FMUs go through the same loop (``FMUUnit``).
+Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through the
+function pointers of the library that fmpy loaded; each FMU writes its outputs straight into the
+preallocated log row (``numpy`` memory), and each connection is a ``fmi2SetReal`` reading from that row.
+By default these calls are made from C (``stepper.c``, one ctypes call per block of steps); the Python
+loop in ``_run_steps`` (``simulation.loop = "python"``) makes the same calls through ctypes and is the
+reference the tests compare the compiled loop with, bit for bit (docs/compiled_loop.md).
+
+Time-varying inputs (``[inputs]``, :mod:`cemg.cosim.inputs`) are interpolated for a whole block of
+steps before it runs, and set from that block just before each FMU's ``fmi2DoStep``.
+
+A connection between convertible units (``cemg.cosim.units``) carries an affine map ``factor * x + offset``
+in the plan; both loops apply it where the value crosses to the target FMU; identity connections cost
+nothing extra. FMI 3.0 FMUs go through the same loops (``FMUUnit`` wraps their calls to the FMI 2.0 shape).
 """
 from __future__ import annotations
 
@@ -25,7 +32,7 @@ import shutil
 import sys
 import tempfile
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -33,8 +40,11 @@ import numpy as np
 import pandas as pd
 
 try:
+    from cemg.cosim import stepper
+    from cemg.cosim.inputs import InputProfile, load_profile
     from cemg.cosim.results import write_results
-    from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+    from cemg.cosim.stepper import CompiledPlan
+    from cemg.cosim.scenario import LOOPS, Scenario, ScenarioError, load_scenario, validate
     from cemg.cosim.units import unit_of
     from cemg.fmus import builder as fmu_build
 except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
@@ -209,19 +219,25 @@ class FMUUnit:
 class _Plan:
     """Per FMU in stepping order: where its outputs go in a log row and which inputs they feed.
 
-    ``affine[src][k]`` belongs to ``sets[src][k]``: None for a block of identity connections (set straight
-    from the row), else ``(factor, offset, scratch)`` float64 arrays of the block's length: the block's
-    values are mapped from the row into ``scratch = factor * row_values + offset`` (the unit conversion of
+    The ``affine`` of an entry of ``sets`` is None for a block of identity connections (set straight from
+    the row), else ``(factor, offset, scratch)`` float64 arrays of the block's length: the block's values are
+    mapped from the row into ``scratch = factor * row_values + offset`` (the unit conversion of
     ``cemg.cosim.units``) and set from ``scratch``; the row keeps the source's own values."""
     columns: list            # qualified names of the raw log row, in order
     gets: list               # (unit, vr array, n, byte offset in row)
-    sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row)]
-    affine: dict             # source alias -> [None | (factor, offset, scratch) per entry of sets]
+    sets: dict               # source alias -> [(target unit, vr array, n, byte offset in row, affine)]
+    #                          affine: None (identity: the target gets the row's values) or (factor, offset,
+    #                          scratch) float64 arrays of n: target = factor*source + offset per value
+    feeds: dict = field(default_factory=dict)  # alias -> (vr array, n, byte offset in the input row)
+    profile: InputProfile | None = None        # the time-varying inputs (their values at t_n, set before doStep)
+    loop: str = "compiled"                     # "compiled" (stepper.c) or "python" (the reference loop)
+    compiled: CompiledPlan | None = field(default=None, repr=False)  # built on first use
 
 
-def _make_plan(sc: Scenario, units: dict, conversions: dict | None = None) -> _Plan:
+def _make_plan(sc: Scenario, units: dict, conversions: dict | None = None, profile: InputProfile | None = None,
+               loop: str = "compiled") -> _Plan:
     conversions = conversions or {}
-    columns, gets, sets, affine = [], [], {a: [] for a in sc.order}, {a: [] for a in sc.order}
+    columns, gets, sets = [], [], {a: [] for a in sc.order}
     offsets = {}
     for alias in sc.order:
         u = units[alias]
@@ -241,54 +257,74 @@ def _make_plan(sc: Scenario, units: dict, conversions: dict | None = None) -> _P
         columns += [f"{alias}.{n}" for n in names]
     for (src, tgt), (col, inputs) in offsets.items():
         vr = np.array([units[tgt].vr(n) for n in inputs], dtype=np.uint32)
-        sets[src].append((units[tgt], vr, len(inputs), 8 * col))
         maps = [conversions.get(f"{tgt}.{n}") for n in inputs]
-        if all(m is None or m.is_identity for m in maps):
-            affine[src].append(None)
-        else:
-            affine[src].append((np.array([m.factor if m else 1.0 for m in maps]),
-                                np.array([m.offset if m else 0.0 for m in maps]), np.zeros(len(inputs))))
-    return _Plan(columns, gets, sets, affine)
+        affine = None if all(m is None or m.is_identity for m in maps) else (
+            np.array([m.factor if m else 1.0 for m in maps]), np.array([m.offset if m else 0.0 for m in maps]),
+            np.zeros(len(inputs)))
+        sets[src].append((units[tgt], vr, len(inputs), 8 * col, affine))
+    feeds = {}
+    if profile is not None:  # the profile's columns are grouped by FMU in stepping order (cemg.cosim.inputs)
+        for alias in sc.order:
+            idx = [i for i, q in enumerate(profile.names) if q.split(".")[0] == alias]
+            if idx:
+                vr = np.array([units[alias].vr(profile.names[i].split(".", 1)[1]) for i in idx], dtype=np.uint32)
+                feeds[alias] = (vr, len(idx), 8 * idx[0])
+    return _Plan(columns, gets, sets, feeds, profile, loop)
 
 
-def _setter(unit: FMUUnit, affine):
-    """The target's setReal for a block of identity connections; for a converted block (``_Plan.affine``),
-    a setReal that first maps the row's values into the block's scratch array, ``factor * x + offset``
-    (Python floats through a ctypes view of the scratch: no array is made per step)."""
-    if affine is None:
-        return unit.setReal
+def _affine(affine, src: int) -> int:
+    """Address of the mapped values ``factor*x + offset`` of the n values at ``src`` (written to scratch);
+    numpy multiplies, then adds, each rounded once, as stepper.c does."""
     factor, offset, scratch = affine
-    out = (ctypes.c_double * len(scratch)).from_address(scratch.ctypes.data)
-    maps = [(i, 8 * i, float(f), float(o)) for i, (f, o) in enumerate(zip(factor, offset))]
-    set_real, read, dst = unit.setReal, ctypes.c_double.from_address, scratch.ctypes.data
+    ctypes.memmove(scratch.ctypes.data, src, scratch.nbytes)
+    np.multiply(scratch, factor, out=scratch)
+    np.add(scratch, offset, out=scratch)
+    return scratch.ctypes.data
 
-    if len(maps) == 1:  # the common case: one converted value per block, no loop
-        (_, _, f, o), = maps
 
-        def set_converted(comp, vr, n, values, _keep=scratch):
-            out[0] = read(values).value * f + o
-            return set_real(comp, vr, n, dst)
-    else:
-        def set_converted(comp, vr, n, values, _keep=scratch):
-            for i, byte, f, o in maps:
-                out[i] = read(values + byte).value * f + o
-            return set_real(comp, vr, n, dst)
-
-    return set_converted
+def _compiled(plan: _Plan) -> CompiledPlan:
+    if plan.compiled is None:
+        index = {u.alias: i for i, (u, *_) in enumerate(plan.gets)}
+        units = []
+        for u, vr, nv, off in plan.gets:
+            in_vr, n_in, in_at = plan.feeds.get(u.alias, (None, 0, 0))
+            links = [(index[tu.alias], tvr, tn, toff, *(affine if affine is not None else (None, None, None)))
+                     for tu, tvr, tn, toff, affine in plan.sets[u.alias]]
+            units.append((u.component, u.doStep, u.getReal, u.setReal, vr, nv, off, in_vr, n_in, in_at, links))
+        plan.compiled = CompiledPlan(units)
+    return plan.compiled
 
 
 def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_to: int, addr: int, stride: int):
     """Steps n in [n_from, n_to): from t0 + n*h to t0 + (n+1)*h; outputs land in the row at
-    ``addr + (n - n_from)*stride`` (stride 0: a scratch row)."""
+    ``addr + (n - n_from)*stride`` (stride 0: a scratch row). The profile inputs of each FMU are set to
+    their values at t0 + n*h just before its fmi2DoStep. ``plan.loop`` picks the compiled loop
+    (``stepper.c``) or this Python loop, its reference: both make the same calls with the same arguments."""
+    inputs = plan.profile.block(t0, h, n_from, n_to) if plan.profile is not None else None
+    in_addr, in_stride = (inputs.ctypes.data, inputs.strides[0]) if inputs is not None else (0, 0)
+    if plan.loop == "compiled":
+        f = _compiled(plan).run(algorithm == "jacobi", t0, h, n_from, n_to, addr, stride, in_addr, in_stride)
+        if f is not None:
+            t = t0 + f.step * h
+            at_start = f.function in (stepper.DO_STEP, stepper.SET_INPUT)
+            raise _StepFailure(plan.gets[f.unit][0], stepper.FUNCTION_NAMES[f.function], t if at_start else t + h,
+                               f.status, f.step)
+        return
     steps = [(u.doStep, u.component, u.getReal, vr.ctypes.data if vr is not None else 0, nv, off,
-              [(_setter(tu, aff), tu.component, tvr.ctypes.data, tn, toff, tu)
-               for (tu, tvr, tn, toff), aff in zip(plan.sets[u.alias], plan.affine[u.alias])], u)
+              [(tu.setReal, tu.component, tvr.ctypes.data, tn, toff, tu, affine)
+               for tu, tvr, tn, toff, affine in plan.sets[u.alias]], u,
+              u.setReal, *((plan.feeds[u.alias][0].ctypes.data, *plan.feeds[u.alias][1:]) if u.alias in plan.feeds
+                           else (0, 0, 0)))
              for (u, vr, nv, off) in plan.gets]
-    row = addr
+    row, in_row = addr, in_addr
     if algorithm == "gauss-seidel":
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
+                if n_in:
+                    s = set_in(comp, in_vr, n_in, in_row + in_at)
+                    if s > 1:
+                        raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
                 if s > 1:
                     raise _StepFailure(u, "fmi2DoStep", t, s, n)
@@ -296,29 +332,35 @@ def _run_steps(plan: _Plan, algorithm: str, t0: float, h: float, n_from: int, n_
                     s = get(comp, vr, nv, row + off)
                     if s > 1:
                         raise _StepFailure(u, "fmi2GetReal", t + h, s, n)
-                for set_real, tcomp, tvr, tn, toff, tu in sets:
-                    s = set_real(tcomp, tvr, tn, row + toff)
+                for set_real, tcomp, tvr, tn, toff, tu, affine in sets:
+                    s = set_real(tcomp, tvr, tn, row + toff if affine is None else _affine(affine, row + toff))
                     if s > 1:
                         raise _StepFailure(tu, "fmi2SetReal", t + h, s, n)
             row += stride
+            in_row += in_stride
     else:  # Jacobi: every FMU steps on the values of the previous communication point
         for n in range(n_from, n_to):
             t = t0 + n * h
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
+                if n_in:
+                    s = set_in(comp, in_vr, n_in, in_row + in_at)
+                    if s > 1:
+                        raise _StepFailure(u, "fmi2SetReal", t, s, n)
                 s = do_step(comp, t, h, 1)
                 if s > 1:
                     raise _StepFailure(u, "fmi2DoStep", t, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
                 if nv:
                     s = get(comp, vr, nv, row + off)
                     if s > 1:
                         raise _StepFailure(u, "fmi2GetReal", t + h, s, n)
-            for do_step, comp, get, vr, nv, off, sets, u in steps:
-                for set_real, tcomp, tvr, tn, toff, tu in sets:
-                    s = set_real(tcomp, tvr, tn, row + toff)
+            for do_step, comp, get, vr, nv, off, sets, u, set_in, in_vr, n_in, in_at in steps:
+                for set_real, tcomp, tvr, tn, toff, tu, affine in sets:
+                    s = set_real(tcomp, tvr, tn, row + toff if affine is None else _affine(affine, row + toff))
                     if s > 1:
                         raise _StepFailure(tu, "fmi2SetReal", t + h, s, n)
             row += stride
+            in_row += in_stride
 
 
 def _exchange(plan: _Plan, addr: int, t: float) -> None:
@@ -328,8 +370,8 @@ def _exchange(plan: _Plan, addr: int, t: float) -> None:
         if s > 1:
             raise _StepFailure(u, "fmi2GetReal", t, s, -1)
     for u, vr, nv, off in plan.gets:
-        for (tu, tvr, tn, toff), aff in zip(plan.sets[u.alias], plan.affine[u.alias]):
-            s = _setter(tu, aff)(tu.component, tvr.ctypes.data, tn, addr + toff)
+        for tu, tvr, tn, toff, affine in plan.sets[u.alias]:
+            s = tu.setReal(tu.component, tvr.ctypes.data, tn, addr + toff if affine is None else _affine(affine, addr + toff))
             if s > 1:
                 raise _StepFailure(tu, "fmi2SetReal", t, s, -1)
 
@@ -366,25 +408,9 @@ def _versions() -> dict:
     return out
 
 
-def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
-                 write: bool = True) -> pd.DataFrame:
-    """Run a scenario (a Scenario, a TOML file or an SSP 1.0 ``.ssp`` archive, ``cemg.cosim.ssp``); returns the logged window as a DataFrame (``time`` in s, one column per logged
-    variable; ``df.attrs['metadata']`` holds the metadata) and writes it to ``output`` (default: the
-    scenario's ``simulation.output``, else ``results/<scenario name>.parquet``) unless ``write`` is False.
-
-    An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
-    ``CosimError`` naming the FMU, the time and the FMI status; bad scenarios raise ``ScenarioError``.
-    """
-    if not isinstance(scenario, Scenario) and Path(scenario).suffix.lower() == ".ssp":
-        from cemg.cosim.ssp import run_ssp
-
-        return run_ssp(scenario, output=output, progress=progress, write=write)
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    out_path = Path(output) if output is not None else sc.output
-    if out_path is None:
-        stem = Path(sc.source).stem if sc.source != "<string>" else "run"
-        out_path = Path("results") / f"{stem}.parquet"
-
+def _read_fmus(sc: Scenario) -> tuple[dict, dict]:
+    """(alias -> .fmu path, alias -> fmpy ModelDescription, target -> unit conversion, the time-varying
+    inputs or None) of a scenario, checked by ``load_profile`` and ``validate``."""
     from fmpy import read_model_description
 
     paths = {a: resolve_fmu(sc, a) for a in sc.fmus}
@@ -398,10 +424,54 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
             raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 or 3.0 co-simulation FMU "
                                               f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
         descriptions[alias] = md
-    conversions = validate(sc, descriptions)
+    profile = load_profile(sc, descriptions)
+    conversions = validate(sc, descriptions, profiled=set(profile.names) if profile is not None else ())
+    return paths, descriptions, conversions, profile
+
+
+def _start_units(sc: Scenario, paths: dict, descriptions: dict, workdir: Path, units: dict,
+                 profile: InputProfile | None = None) -> None:
+    """Instantiate and initialise the FMUs into ``units`` (alias -> FMUUnit, in stepping order; filled as
+    they are made, so that the caller frees every one made before a failure). Each start value is set in the
+    phase FMI allows (``FMUUnit.initialize``); a time-varying input starts at its profile's value at t0, as
+    fmpy applies its ``Input`` before initialising."""
+    for alias in sc.order:
+        units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
+    at_t0 = {} if profile is None else dict(zip(profile.names, profile.at(np.array([sc.start_time_s]))[0]))
+    for u in units.values():
+        start = {**sc.fmus[u.alias].start_values(),
+                 **{q.split(".", 1)[1]: float(v) for q, v in at_t0.items() if q.split(".")[0] == u.alias}}
+        u.initialize(start, sc.start_time_s)
+
+
+def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
+                 write: bool = True, loop: str | None = None) -> pd.DataFrame:
+    """Run a scenario (a Scenario, a TOML file or an SSP 1.0 ``.ssp`` archive, ``cemg.cosim.ssp``); returns
+    the logged window as a DataFrame (``time`` in s, one column per logged variable; ``df.attrs['metadata']``
+    holds the metadata) and writes it to ``output`` (default: the scenario's ``simulation.output``, else
+    ``results/<scenario name>.parquet``) unless ``write`` is False. ``loop`` ("compiled" or "python")
+    overrides the scenario's ``simulation.loop``; both give the same bits.
+
+    An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
+    ``CosimError`` naming the FMU, the time and the FMI status; bad scenarios raise ``ScenarioError``.
+    """
+    if not isinstance(scenario, Scenario) and Path(scenario).suffix.lower() == ".ssp":
+        from cemg.cosim.ssp import run_ssp
+
+        return run_ssp(scenario, output=output, progress=progress, write=write, loop=loop)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    out_path = Path(output) if output is not None else sc.output
+    if out_path is None:
+        stem = Path(sc.source).stem if sc.source != "<string>" else "run"
+        out_path = Path("results") / f"{stem}.parquet"
+
+    paths, descriptions, conversions, profile = _read_fmus(sc)
     warnings = [c.warning for c in conversions.values() if c.warning]
     for w in warnings:
         _log.warning("%s: %s", sc.source, w)
+    loop = sc.loop if loop is None else loop
+    if loop not in LOOPS:
+        raise ValueError(f"run_scenario: loop = {loop!r}; allowed: {list(LOOPS)}")
 
     h, t0 = sc.step_s, sc.start_time_s
     n_settle, n_log = sc.n_settle, sc.n_log
@@ -422,17 +492,22 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                      "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs, "start": sc.fmus[a].start,
                      "parameter_values": _parameter_values(descriptions[a], sc.fmus[a].parameters)} for a in sc.fmus},
         "columns": {q: _describe(descriptions, q) for q in sc.log},
+        "inputs": None if profile is None else {"file": sc.input_file.name, "sha256": _sha256(sc.input_file),
+                                                "interpolation": profile.interpolation, "columns": profile.names},
+        "loop": loop,
         "labels": sc.labels,
         "versions": _versions(),
     }
     log = None
     failure = None
     try:
-        for alias in sc.order:
-            units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
-        for u in units.values():
-            u.initialize(sc.fmus[u.alias].start_values(), t0)
-        plan = _make_plan(sc, units, conversions)
+        _start_units(sc, paths, descriptions, workdir, units, profile)
+        if loop == "compiled" and any(u.fmi3 for u in units.values()):
+            # stepper.c calls the FMI 2.0 entry points; an FMI 3.0 FMU steps through FMUUnit's wrappers of
+            # fmi3DoStep (its flags come back through pointers), so such a system runs the Python loop
+            loop = "python"
+            meta["loop"] = "python (an FMI 3.0 FMU in the system: the compiled loop calls FMI 2.0 functions only)"
+        plan = _make_plan(sc, units, conversions, profile, loop)
         ncol = len(plan.columns)
         log = np.full((n_log, ncol), np.nan)
         scratch = np.zeros((1, ncol))
@@ -510,9 +585,10 @@ def main(argv=None) -> int:
     p.add_argument("scenario", help="scenario file (TOML) or SSP 1.0 archive (.ssp)")
     p.add_argument("-o", "--output", help="results file (Parquet); default: the scenario's simulation.output")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--loop", choices=LOOPS, help="stepping loop (default: the scenario's simulation.loop, else compiled)")
     args = p.parse_args(argv)
     try:
-        df = run_scenario(args.scenario, output=args.output, progress=not args.no_progress)
+        df = run_scenario(args.scenario, output=args.output, progress=not args.no_progress, loop=args.loop)
     except (ScenarioError, CosimError, fmu_build.FMUBuildError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

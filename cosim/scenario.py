@@ -12,6 +12,7 @@ inputs, fixes the communication step and the windows, and lists the variables to
     order = ["mechanical", "electrical"]  # Gauss-Seidel order (default: as the [fmus] are listed)
     seed = 0                 # recorded in the results for the downstream noise
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
+    loop = "compiled"        # the stepping loop: "compiled" (C, default) or "python" (the reference)
 
     [fmus.electrical]
     fmu = "InductionMotor"   # a project FMU (built on demand by cemg.fmus) or a path to an FMI 2.0 or 3.0
@@ -31,6 +32,10 @@ inputs, fixes the communication step and the windows, and lists the variables to
 
     [log]
     variables = ["mechanical.y_p", "electrical.i_as"]
+
+    [inputs]                 # time-varying inputs (cemg.cosim.inputs): a table against time
+    file = "load_profile.csv"  # .csv or .parquet, columns time and "alias.variable"; relative to the scenario
+    interpolation = "linear" # or "hold"
 
     [labels]                 # free key = value pairs copied into the results metadata ("labels")
     crack_percent = 0.0      # (a study's Case writes its labels here; the master only carries them)
@@ -59,8 +64,11 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+LOOPS = ("compiled", "python")
+INTERPOLATIONS = ("linear", "hold")
 SIMULATION_KEYS = {"step_s", "start_time_s", "settle_time_s", "duration_s", "algorithm", "order", "seed", "output",
-                   "description"}
+                   "description", "loop"}
+INPUTS_KEYS = {"file", "interpolation"}
 FMU_KEYS = {"fmu", "parameters", "inputs", "start"}
 CONNECTION_KEYS = {"source", "unit", "factor", "offset"}
 KEEP_START = "start"  # inputs = { x = "start" }: leave input x at its declared start value
@@ -68,7 +76,7 @@ REAL_TYPES = ("Real", "Float64")  # FMI 2.0 and FMI 3.0 names of the double type
 VALUE_TYPES = {"Real": (int, float), "Float64": (int, float), "Float32": (int, float), "Boolean": (bool,),
                "String": (str,), **{t: (int,) for t in ("Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32",
                                                         "UInt32", "Int64", "UInt64", "Enumeration")}}
-TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study"}
+TOP_KEYS = {"simulation", "fmus", "connections", "log", "labels", "study", "inputs"}
 
 
 class ScenarioError(ValueError):
@@ -105,6 +113,9 @@ class Scenario:
     seed: int = 0
     description: str = ""          # [simulation] description: free text
     output: Path | None = None
+    loop: str = "compiled"                      # the master's stepping loop (LOOPS)
+    input_file: Path | None = None              # [inputs] file: time-varying inputs (cemg.cosim.inputs)
+    input_interpolation: str = "linear"         # [inputs] interpolation (INTERPOLATIONS)
     labels: dict = field(default_factory=dict)  # [labels]: carried into the results metadata unchanged
     extra: dict = field(default_factory=dict)   # sections other stages read (e.g. [study])
     # target -> {"unit": "N.m"} (what the source really delivers) or {"factor": F, "offset": O}
@@ -225,6 +236,22 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
     if not isinstance(description, str):
         raise sc.err("simulation.description", "must be a string")
     sc.description = description
+    loop = sim.get("loop", "compiled")
+    if loop not in LOOPS:
+        raise sc.err("simulation.loop", f"= {loop!r}; allowed: {list(LOOPS)}")
+    sc.loop = loop
+    inputs = doc.get("inputs")
+    if inputs is not None:
+        _require_table(source, "inputs", inputs)
+        unknown = set(inputs) - INPUTS_KEYS
+        if unknown:
+            raise sc.err("inputs", f"unknown key(s) {sorted(unknown)}; allowed: {sorted(INPUTS_KEYS)}")
+        if not isinstance(inputs.get("file"), str) or not inputs["file"]:
+            raise sc.err("inputs.file", "must be the path of a .csv or .parquet table (relative to the scenario)")
+        sc.input_file = sc.base_dir / inputs["file"] if not Path(inputs["file"]).is_absolute() else Path(inputs["file"])
+        sc.input_interpolation = inputs.get("interpolation", "linear")
+        if sc.input_interpolation not in INTERPOLATIONS:
+            raise sc.err("inputs.interpolation", f"= {sc.input_interpolation!r}; allowed: {list(INTERPOLATIONS)}")
     if "output" in sim:
         if not isinstance(sim["output"], str):
             raise sc.err("simulation.output", "must be a path string")
@@ -234,9 +261,10 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
     return sc
 
 
-def validate(sc: Scenario, descriptions: dict) -> dict:
+def validate(sc: Scenario, descriptions: dict, profiled=()) -> dict:
     """Check a parsed scenario against the FMUs' model descriptions (alias -> fmpy ModelDescription, FMI 2.0
-    or 3.0); returns target -> ``units.Conversion`` for every connection, in ``sc.connections`` order."""
+    or 3.0); returns target -> ``units.Conversion`` for every connection, in ``sc.connections`` order.
+    ``profiled``: the qualified inputs the ``[inputs]`` table drives (they count as given)."""
     from fmpy.simulation import settable_in_initialization_mode, settable_in_instantiated
 
     vars_of = {a: {v.name: v for v in md.modelVariables} for a, md in descriptions.items()}
@@ -298,7 +326,8 @@ def validate(sc: Scenario, descriptions: dict) -> dict:
             raise sc.err("connections", f"{target} is connected and also given a constant in [fmus.{alias}.inputs]")
     for alias, md in descriptions.items():
         for v in md.modelVariables:
-            if v.causality == "input" and f"{alias}.{v.name}" not in targets and v.name not in sc.fmus[alias].inputs:
+            if v.causality == "input" and f"{alias}.{v.name}" not in targets and v.name not in sc.fmus[alias].inputs \
+                    and f"{alias}.{v.name}" not in profiled:
                 raise sc.err(f"fmus.{alias}.inputs", f"input {alias}.{v.name} of FMU {sc.fmus[alias].fmu!r} is "
                                                      f"neither connected nor given a value: connect it in "
                                                      f"[connections], give it a value, or leave it at its start "

@@ -417,7 +417,8 @@ def _binding_values(where: str, workdir: Path, binding, alias: str) -> dict:
     return out
 
 
-def run_ssp(path: str | Path, output: str | Path | None = None, progress: bool = True, write: bool = True):
+def run_ssp(path: str | Path, output: str | Path | None = None, progress: bool = True, write: bool = True,
+            loop: str | None = None):
     """Run an SSP archive like a scenario (``cemg simulate system.ssp``); returns the DataFrame."""
     import tempfile
 
@@ -425,6 +426,6 @@ def run_ssp(path: str | Path, output: str | Path | None = None, progress: bool =
 
     workdir = Path(tempfile.mkdtemp(prefix="cemg_ssp_"))
     try:
-        return run_scenario(load_ssp(path, workdir), output=output, progress=progress, write=write)
+        return run_scenario(load_ssp(path, workdir), output=output, progress=progress, write=write, loop=loop)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
