@@ -10,34 +10,45 @@ of motors or gears: it connects whatever FMUs a scenario names.
 
 Speed: the step loop calls the FMUs' ``fmi2DoStep``/``fmi2GetReal``/``fmi2SetReal`` through ctypes
 function pointers taken from the library that fmpy loaded, with ``void*`` arguments; each FMU writes
-its outputs straight into the preallocated log row (``numpy`` memory), and each connection is a
+its outputs straight into its row of the row buffer (``numpy`` memory), and each connection is a
 ``fmi2SetReal`` reading from that row. Nothing in the loop allocates but Python's float for ``t``.
+The row buffer holds at most ``ROW_BUFFER_BYTES``; each time it is full its rows go to the run's
+observers (:mod:`cemg.cosim.observers`: the results file, the DataFrame, a user's own), so memory does
+not grow with the duration.
 """
 from __future__ import annotations
 
 import ctypes
 import hashlib
+import os
 import platform
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 from collections import deque
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 try:
-    from cemg.cosim.results import write_results
-    from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, validate
+    from cemg.cosim import preflight
+    from cemg.cosim.observers import MemoryObserver, ParquetObserver
+    from cemg.cosim.results import ResultsWriteError
+    from cemg.cosim.scenario import Scenario, ScenarioError, load_scenario, resolve_file_parameters, validate
     from cemg.fmus import builder as fmu_build
 except ModuleNotFoundError as _exc:  # run as a script from a checkout that was never installed
     if _exc.name not in ("cemg", "cemg.cosim", "cemg.fmus"):
         raise
     sys.exit(f"cosim_master: the cemg package is not installed ({_exc}); install it first: python -m pip install .")
 
+ROW_BUFFER_BYTES = 16 << 20   # the row buffer between flushes to the observers (the Parquet writer's column
+                              # copies and pages add about twice that)
+STEPS_PER_CHUNK = 50_000      # steps between two looks at the progress bar and at a stop request
+WORKDIR_PREFIX = "cemg_run_"  # temporary folder of a run's extracted FMUs: cemg_run_<pid>_<random>
 FMI_STATUS = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
 
@@ -87,8 +98,9 @@ class FMUUnit:
         self.alias, self.path, self.md = alias, path, model_description
         self.vars = {v.name: v for v in model_description.modelVariables}
         self.messages = deque(maxlen=20)
-        unzipdir = extract(str(path), unzipdir=str(workdir / alias))
-        self.slave = FMU2Slave(guid=model_description.guid, unzipDirectory=unzipdir,
+        # every failure of loading is one line naming the FMU, the step and the FMU's own messages
+        unzipdir = self.call("extracting the archive", extract, str(path), str(workdir / alias))
+        self.slave = self.call("loading its binary", FMU2Slave, guid=model_description.guid, unzipDirectory=unzipdir,
                                modelIdentifier=model_description.coSimulation.modelIdentifier, instanceName=alias)
 
         def logger(env, instance, status, category, message):
@@ -99,7 +111,7 @@ class FMUUnit:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=False)
+        self.call("fmi2Instantiate", self.slave.instantiate, callbacks=self._callbacks, loggingOn=False)
         self.component = self.slave.component
         dll = self.slave.dll
         vp, sz = ctypes.c_void_p, ctypes.c_size_t
@@ -117,12 +129,13 @@ class FMUUnit:
     def last_messages(self) -> str:
         return "; ".join(self.messages) if self.messages else "(the FMU logged no message)"
 
-    def call(self, what: str, fn, *args):
+    def call(self, what: str, fn, *args, **kwargs):
         """A set-up call through fmpy's high-level API, with the FMU's own messages in the error."""
         try:
-            return fn(*args)
+            return fn(*args, **kwargs)
         except Exception as exc:
-            raise CosimError(f"FMU '{self.alias}' ({self.path.name}): {what} failed ({exc}): "
+            detail = " ".join(str(exc).split()) or type(exc).__name__
+            raise CosimError(f"FMU '{self.alias}' ({self.path}): {what} failed ({detail}): "
                              f"{self.last_messages()}") from None
 
     def set_start(self, name: str, value) -> None:
@@ -260,24 +273,61 @@ def _versions() -> dict:
     return out
 
 
-def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
-                 write: bool = True) -> pd.DataFrame:
-    """Run a scenario; returns the logged window as a DataFrame (``time`` in s, one column per logged
-    variable; ``df.attrs['metadata']`` holds the metadata) and writes it to ``output`` (default: the
-    scenario's ``simulation.output``, else ``results/<scenario name>.parquet``) unless ``write`` is False.
+class RunInterrupted(CosimError):
+    """The run was stopped by a signal (SIGTERM, SIGHUP); the rows logged so far are in ``results_path``
+    (status ``interrupted``). ``signum``: the signal."""
 
-    An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
-    ``CosimError`` naming the FMU, the time and the FMI status; bad scenarios raise ``ScenarioError``.
-    """
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    out_path = Path(output) if output is not None else sc.output
-    if out_path is None:
-        stem = Path(sc.source).stem if sc.source != "<string>" else "run"
-        out_path = Path("results") / f"{stem}.parquet"
+    def __init__(self, message: str, results_path: Path | None, signum: int):
+        super().__init__(message, results_path)
+        self.signum = signum
 
+
+class _StopOnSignal:
+    """While a run steps, SIGTERM, SIGHUP and SIGINT only ask it to stop: the master finishes the block of
+    steps in progress, writes what it logged with its footer (status ``interrupted``) and removes its
+    temporary files, instead of dying with nothing written. Only in the main thread (where Python runs
+    signal handlers); the previous handlers come back afterwards."""
+
+    NAMES = ("SIGTERM", "SIGHUP", "SIGINT")
+
+    def __init__(self):
+        self.signum = None
+        self._old = {}
+
+    def _handler(self, signum, frame):
+        self.signum = self.signum or signum
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for name in self.NAMES:
+                sig = getattr(signal, name, None)
+                if sig is not None:
+                    self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
+def _sweep_stale_workdirs() -> None:
+    """Remove the FMU folders of runs whose process no longer exists (killed by SIGKILL or a power cut)."""
+    for d in Path(tempfile.gettempdir()).glob(f"{WORKDIR_PREFIX}*_*"):
+        try:
+            pid = int(d.name[len(WORKDIR_PREFIX):].split("_", 1)[0])
+            os.kill(pid, 0)
+        except ValueError:
+            continue
+        except ProcessLookupError:
+            shutil.rmtree(d, ignore_errors=True)
+        except OSError:
+            continue
+
+
+def _load_descriptions(sc: Scenario, paths: dict) -> dict:
     from fmpy import read_model_description
 
-    paths = {a: resolve_fmu(sc, a) for a in sc.fmus}
     descriptions = {}
     for alias, path in paths.items():
         try:
@@ -288,12 +338,66 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
             raise sc.err(f"fmus.{alias}.fmu", f"{path} is not an FMI 2.0 co-simulation FMU "
                                               f"(fmiVersion {md.fmiVersion}, coSimulation {md.coSimulation is not None})")
         descriptions[alias] = md
+    return descriptions
+
+
+def _preflight(sc: Scenario, observers: list, n_block: int, row_bytes: int) -> None:
+    """Memory for the row buffer and what the observers keep, disk for the files they write."""
+    memory = n_block * row_bytes + sum(ob.bytes_needed(sc.n_log)[0] for ob in observers)
+    preflight.check_memory(sc, memory, f"the row buffer and the results kept in memory ({sc.n_log} rows)")
+    for ob in observers:
+        if isinstance(ob, ParquetObserver):
+            preflight.check_output_path(sc, ob.path)
+            preflight.check_disk(sc, ob.path, ob.bytes_needed(sc.n_log)[1])
+
+
+def output_path(sc: Scenario, output: str | Path | None = None) -> Path:
+    """``output``, else the scenario's ``simulation.output``, else ``results/<scenario name>.parquet``."""
+    if output is not None:
+        return Path(output)
+    if sc.output is not None:
+        return sc.output
+    stem = Path(sc.source).stem if sc.source != "<string>" else "run"
+    return Path("results") / f"{stem}.parquet"
+
+
+def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = None, progress: bool = True,
+                 write: bool = True, observers: list | None = None):
+    """Run a scenario and hand the logged rows to ``observers`` (:mod:`cemg.cosim.observers`).
+
+    Default observers: the results file ``output`` (default: the scenario's ``simulation.output``, else
+    ``results/<scenario name>.parquet``) unless ``write`` is False, and a :class:`MemoryObserver`; the call
+    then returns the logged window as a DataFrame (``time`` in s, one column per logged variable;
+    ``df.attrs['metadata']``, ``df.attrs['results_path']``). With ``observers`` given, only those run,
+    and the call returns the DataFrame of the first :class:`MemoryObserver` among them, else None (a
+    :class:`ParquetObserver` keeps its file's path in ``written``).
+
+    Before the first step: the scenario against the FMUs, the time grid, the output folders, the disk
+    space and the memory (:mod:`cemg.cosim.preflight`). The rows go to the observers in blocks of at most
+    ``ROW_BUFFER_BYTES``, so memory does not grow with the duration (unless a MemoryObserver keeps them).
+    An FMU failure mid-run writes the rows logged so far (metadata ``status = 'failed'``) and raises
+    ``CosimError`` naming the FMU, the time, the FMI call, its status and the FMU's last messages; SIGTERM
+    or SIGHUP write them with ``status = 'interrupted'`` and raise :class:`RunInterrupted`, SIGINT the
+    same and raises ``KeyboardInterrupt``; bad scenarios raise ``ScenarioError``. The FMUs' temporary
+    folder is removed on every way out.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    out_path = output_path(sc, output)
+
+    paths = {a: resolve_fmu(sc, a) for a in sc.fmus}
+    descriptions = _load_descriptions(sc, paths)
     validate(sc, descriptions)
+    resolve_file_parameters(sc, descriptions)
+    preflight.check_time_grid(sc)
+    default_observers = observers is None
+    if default_observers:
+        observers = ([ParquetObserver(out_path)] if write else []) + [MemoryObserver()]
+    for ob in observers:
+        if isinstance(ob, ParquetObserver):
+            preflight.check_output_path(sc, ob.path)
 
     h, t0 = sc.step_s, sc.start_time_s
     n_settle, n_log = sc.n_settle, sc.n_log
-    workdir = Path(tempfile.mkdtemp(prefix="cemg_run_"))
-    units: dict = {}
     meta = {
         "format": "cemg-results-1", "scenario_file": sc.source, "scenario": sc.text, "seed": sc.seed,
         "step_s": h, "start_time_s": t0, "settle_time_s": sc.settle_time_s, "duration_s": sc.duration_s,
@@ -307,81 +411,122 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
         "labels": sc.labels,
         "versions": _versions(),
     }
-    log = None
+    _sweep_stale_workdirs()
+    units: dict = {}
     failure = None
-    try:
-        for alias in sc.order:
-            units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
-        for u in units.values():
-            spec = sc.fmus[u.alias]
-            u.call("fmi2SetupExperiment", u.slave.setupExperiment, None, t0)
-            u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
-            for name, value in {**spec.parameters, **spec.inputs}.items():
-                u.set_start(name, value)
-            u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
-        plan = _make_plan(sc, units)
-        ncol = len(plan.columns)
-        log = np.full((n_log, ncol), np.nan)
-        scratch = np.zeros((1, ncol))
-        row_bytes = 8 * ncol
-        base, sbase = log.ctypes.data, scratch.ctypes.data
-        logged = 0  # rows of `log` filled so far
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=n_settle + n_log - 1, unit="step", unit_scale=True, disable=not progress,
-                   desc=Path(sc.source).stem, mininterval=0.5)
-        chunk = max(1000, (n_settle + n_log) // 200)
+    started = []        # observers whose start() succeeded: they are finished or aborted
+    results = []
+    workdir = None
+    with _StopOnSignal() as stop:
         try:
-            _exchange(plan, sbase if n_settle > 0 else base, t0)
-            if n_settle == 0:
-                logged = 1
-            # settling: steps 0 .. n_settle-2 write the scratch row; step n_settle-1 writes log row 0
-            for a in range(0, max(n_settle - 1, 0), chunk):
-                b = min(a + chunk, n_settle - 1)
-                _run_steps(plan, sc.algorithm, t0, h, a, b, sbase, 0)
-                bar.update(b - a)
-            first = max(n_settle - 1, 0)
-            last = n_settle + n_log - 1  # step n writes log row n + 1 - n_settle
-            for a in range(first, last, chunk):
-                b = min(a + chunk, last)
-                _run_steps(plan, sc.algorithm, t0, h, a, b, base + (a + 1 - n_settle) * row_bytes, row_bytes)
-                logged = b + 1 - n_settle
-                bar.update(b - a)
-        except _StepFailure as f:
-            logged = max(0, f.step + 1 - n_settle)
-            failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {FMI_STATUS.get(f.status, f.status)} "
-                       f"from {f.function} at t = {f.time_s:.9g} s (step {f.step}): {f.unit.last_messages()}")
-        except KeyboardInterrupt:
-            failure = "interrupted by the user (KeyboardInterrupt)"
-            # the chunk in progress is lost; keep the rows of finished chunks
-        finally:
-            bar.close()
-        for u in units.values():
+            workdir = Path(tempfile.mkdtemp(prefix=f"{WORKDIR_PREFIX}{os.getpid()}_"))
+            for alias in sc.order:
+                units[alias] = FMUUnit(alias, paths[alias], descriptions[alias], workdir)
+            for u in units.values():
+                spec = sc.fmus[u.alias]
+                u.call("fmi2SetupExperiment", u.slave.setupExperiment, None, t0)
+                u.call("fmi2EnterInitializationMode", u.slave.enterInitializationMode)
+                for name, value in {**spec.parameters, **spec.inputs}.items():
+                    u.set_start(name, value)
+                u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
+            plan = _make_plan(sc, units)
+            ncol = len(plan.columns)
+            meta["columns"] = {q: _describe(descriptions, q) for q in plan.columns}
+            row_bytes = 8 * ncol
+            n_block = max(1, min(n_log, ROW_BUFFER_BYTES // row_bytes))
             try:
-                u.slave.terminate()
-            except Exception:
-                pass
-    finally:
-        for u in units.values():
-            u.free()
-        shutil.rmtree(workdir, ignore_errors=True)
+                for ob in observers:
+                    ob.bind(plan.columns, sc.log, meta)
+            except ValueError as exc:
+                raise CosimError(f"{sc.source}: {exc}") from None
+            _preflight(sc, observers, n_block, row_bytes)
+            for ob in observers:
+                ob.start(n_block)
+                started.append(ob)
+            buf = np.zeros((n_block, ncol))
+            scratch = np.zeros((1, ncol))
+            base, sbase = buf.ctypes.data, scratch.ctypes.data
+            from tqdm.auto import tqdm
 
-    time_s = t0 + (n_settle + np.arange(n_log)) * h
-    col_index = {c: i for i, c in enumerate(plan.columns)}
-    data = {q: log[:logged, col_index[q]] for q in sc.log}
-    meta["status"] = "complete" if failure is None else "failed"
-    meta["error"] = failure
-    meta["rows"] = int(logged)
-    meta["stopped_at_s"] = float(time_s[logged - 1]) if logged else None
-    meta["created"] = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-    written = write_results(out_path, time_s[:logged], data, meta) if write or failure else None
+            bar = tqdm(total=n_settle + n_log - 1, unit="step", unit_scale=True, disable=not progress,
+                       desc=Path(sc.source).stem, mininterval=0.5)
+            chunk = min(max(1000, (n_settle + n_log) // 200), STEPS_PER_CHUNK)
+            row = first = 0  # next row to log; first row held in buf
+            # global row r is written by step r + n_settle - 1 (row 0 of a run without settling: by the
+            # initial exchange)
+
+            def flush(upto: int) -> None:
+                nonlocal first
+                if upto > first:
+                    time_s = t0 + (n_settle + np.arange(first, upto)) * h
+                    for ob in observers:
+                        ob.observe(first, time_s, buf[:upto - first])
+                first = upto
+
+            try:
+                _exchange(plan, sbase if n_settle > 0 else base, t0)
+                if n_settle == 0:
+                    row = 1
+                # settling: steps 0 .. n_settle-2 write the scratch row; step n_settle-1 writes row 0
+                for a in range(0, max(n_settle - 1, 0), chunk):
+                    if stop.signum:
+                        break
+                    b = min(a + chunk, n_settle - 1)
+                    _run_steps(plan, sc.algorithm, t0, h, a, b, sbase, 0)
+                    bar.update(b - a)
+                while row < n_log and not stop.signum:
+                    k = min(chunk, first + n_block - row, n_log - row)
+                    n_from = row + n_settle - 1
+                    _run_steps(plan, sc.algorithm, t0, h, n_from, n_from + k, base + (row - first) * row_bytes,
+                               row_bytes)
+                    row += k
+                    bar.update(k)
+                    if row == first + n_block:
+                        flush(row)
+            except _StepFailure as f:
+                row = max(first, f.step + 1 - n_settle)
+                failure = (f"FMU '{f.unit.alias}' ({f.unit.path.name}) returned {FMI_STATUS.get(f.status, f.status)} "
+                           f"from {f.function} at t = {f.time_s:.9g} s (step {f.step}): {f.unit.last_messages()}")
+            finally:
+                bar.close()
+            if stop.signum and failure is None and row < n_log:
+                failure = f"stopped by {signal.Signals(stop.signum).name}"
+            flush(row)
+            for u in units.values():
+                try:
+                    u.slave.terminate()
+                except Exception:
+                    pass
+            meta["status"] = "complete" if failure is None else (
+                "interrupted" if failure.startswith("stopped by") else "failed")
+            meta["error"] = failure
+            meta["rows"] = int(row)
+            meta["stopped_at_s"] = float(t0 + (n_settle + row - 1) * h) if row else None
+            meta["created"] = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+            results = [ob.finish(meta) for ob in observers]
+            started = []
+        except ResultsWriteError as exc:
+            raise CosimError(f"{sc.source}: {exc}") from None
+        finally:
+            for ob in started:
+                ob.abort()
+            for u in units.values():
+                u.free()
+            if workdir is not None:
+                shutil.rmtree(workdir, ignore_errors=True)
+
+    written = next((r for r, ob in zip(results, observers) if isinstance(ob, ParquetObserver)), None)
+    if stop.signum:
+        where = f"; {meta['rows']} rows kept in {written}" if written else ""
+        name = signal.Signals(stop.signum).name
+        if stop.signum == signal.SIGINT:
+            raise KeyboardInterrupt(f"{sc.source}: interrupted by {name} (status {meta['status']}){where}")
+        raise RunInterrupted(f"{sc.source}: stopped by {name} (status {meta['status']}){where}", written, stop.signum)
     if failure is not None:
-        if failure.startswith("interrupted"):
-            raise KeyboardInterrupt(f"{failure}; {logged} rows kept in {written}")
-        raise CosimError(f"{sc.source}: {failure}. The {logged} rows logged before it are in {written}", written)
-    df = pd.DataFrame({"time": time_s, **data})
-    df.attrs["metadata"] = meta
-    df.attrs["results_path"] = str(written) if written else None
+        raise CosimError(f"{sc.source}: {failure}. The {meta['rows']} rows logged before it are in {written}", written)
+    df = next((r for r, ob in zip(results, observers) if isinstance(ob, MemoryObserver)), None)
+    if df is not None:
+        df.attrs["results_path"] = str(written) if written else None
     return df
 
 
@@ -394,11 +539,19 @@ def main(argv=None) -> int:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     try:
-        df = run_scenario(args.scenario, output=args.output, progress=not args.no_progress)
+        sc = load_scenario(args.scenario)
+        writer = ParquetObserver(output_path(sc, args.output))  # the file only: memory stays bounded
+        run_scenario(sc, progress=not args.no_progress, observers=[writer])
+    except RunInterrupted as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 128 + exc.signum
+    except KeyboardInterrupt as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 128 + signal.SIGINT
     except (ScenarioError, CosimError, fmu_build.FMUBuildError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(f"wrote {df.attrs['results_path']} ({len(df)} rows, {len(df.columns) - 1} variables)")
+    print(f"wrote {writer.written} ({writer.writer.rows} rows, {len(writer.names)} variables)")
     return 0
 
 

@@ -34,6 +34,7 @@ that need the FMUs' model descriptions are in ``validate``.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,11 +83,11 @@ class Scenario:
 
     @property
     def n_settle(self) -> int:
-        return round(self.settle_time_s / self.step_s)
+        return whole_steps(self.settle_time_s, self.step_s)
 
     @property
     def n_log(self) -> int:
-        return round(self.duration_s / self.step_s)
+        return whole_steps(self.duration_s, self.step_s)
 
     def err(self, key: str, what: str) -> ScenarioError:
         return ScenarioError(f"{self.source}: [{key}] {what}")
@@ -171,9 +172,9 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
         value = getattr(sc, name)
         if value < 0 or (name == "duration_s" and value == 0):
             raise sc.err(f"simulation.{name}", f"must be {'> 0' if name == 'duration_s' else '>= 0'} s, got {value!r}")
-        n = value / sc.step_s
-        if abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise sc.err(f"simulation.{name}", f"= {value} s is not a whole number of steps of step_s = {sc.step_s} s")
+        if whole_steps(value, sc.step_s) is None:
+            raise sc.err(f"simulation.{name}", f"= {value!r} s is not a whole number of steps of step_s = "
+                                               f"{sc.step_s!r} s (to {STEP_COUNT_TOLERANCE:g} steps)")
     algorithm = sim.get("algorithm", "gauss-seidel")
     if algorithm not in ALGORITHMS:
         raise sc.err("simulation.algorithm", f"= {algorithm!r}; allowed: {list(ALGORITHMS)}")
@@ -243,6 +244,54 @@ def validate(sc: Scenario, descriptions: dict) -> None:
         v = var("log", q)
         if v.type != "Real":
             raise sc.err("log", f"{q} is {v.type}; only Real variables can be logged")
+
+
+STEP_COUNT_TOLERANCE = 1e-9  # steps, absolute
+
+
+def whole_steps(time_s: float, step_s: float) -> int | None:
+    """``time_s / step_s`` as an integer when it is one to ``STEP_COUNT_TOLERANCE`` steps, else None.
+
+    The quotient is taken of the decimal numbers the scenario wrote (the shortest repr of each double,
+    which reads back as the same double), exactly: ``4.0 / 1e-5`` is then exactly 400000 steps, while the
+    binary quotient is 399999.99999999994 and the exact quotient of the two doubles is off by 1.6e-9 steps
+    at 2e7 steps (1e-5 is not a binary fraction), so an absolute tolerance would reject good scenarios.
+    """
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 60
+        n = Decimal(repr(float(time_s))) / Decimal(repr(float(step_s)))
+        k = n.to_integral_value()
+        return int(k) if abs(n - k) <= Decimal(repr(STEP_COUNT_TOLERANCE)) else None
+
+
+def resolve_file_parameters(sc: Scenario, descriptions: dict) -> None:
+    """Relative file paths in String parameters and inputs are resolved from the scenario's folder, as the
+    ``fmu`` paths are (otherwise an FMU opens them from the working directory of whoever runs it).
+
+    FMI 2.0 has no file type, so this is the convention of the project's FMUs: a String value is a list of
+    candidates separated by ``;``; each relative candidate that names something in the scenario's folder
+    becomes its absolute path (others stay, e.g. a file name the FMU looks up in its own ``resources/``).
+    A candidate that exists but is not a regular file (a folder, a FIFO, a device) is an error: an FMU
+    opening a FIFO would wait for a writer forever."""
+    for alias, spec in sc.fmus.items():
+        md = descriptions[alias]
+        strings = {v.name for v in md.modelVariables if v.type == "String"}
+        for sub in ("parameters", "inputs"):
+            values = getattr(spec, sub)
+            for name in [n for n in values if n in strings and isinstance(values[n], str)]:
+                out = []
+                for cand in values[name].split(";"):
+                    c = cand.strip()
+                    path = Path(c) if Path(c).is_absolute() else sc.base_dir / c
+                    if c and os.path.lexists(path):
+                        if not path.is_file():
+                            raise sc.err(f"fmus.{alias}.{sub}", f"{name} = {values[name]!r}: {path} is not a "
+                                                                f"regular file")
+                        c = str(path.resolve())
+                    out.append(c)
+                values[name] = ";".join(out)
 
 
 def check_value(sc: Scenario, key: str, name: str, v, value) -> None:

@@ -1,0 +1,136 @@
+"""Observers of a run, kept apart from the execution as libcosim does (its ``observer`` interface): the
+master steps the FMUs and hands each block of logged rows to every observer of the run; what is kept,
+and where, is the observer's business.
+
+An observer sees the run's row layout once (:meth:`Observer.bind`), then blocks of rows
+(:meth:`Observer.observe`: global index of the first row, ``time`` in s, and a ``(rows, columns)`` view of
+the master's row buffer, valid only during the call), and how the run ended (:meth:`Observer.finish` with
+the final metadata; :meth:`Observer.abort` when it must leave nothing behind). Each observer can keep a
+subset of the variables (``variables``) and every k-th communication point (``interval``).
+
+- :class:`ParquetObserver`: the results file (:class:`cemg.cosim.results.ResultsWriter`), streamed.
+- :class:`MemoryObserver`: the rows as a ``pandas.DataFrame`` (memory grows with the run).
+
+A user may pass their own (any subclass that overrides :meth:`Observer.write_block`) to
+:func:`cemg.cosim.cosim_master.run_scenario`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cemg.cosim.results import ResultsWriter
+
+
+class Observer:
+    """Keeps ``variables`` (default: the scenario's ``[log]`` list) at every ``interval``-th logged
+    communication point (1: all)."""
+
+    def __init__(self, variables=None, interval: int = 1):
+        if isinstance(interval, bool) or not isinstance(interval, int) or interval < 1:
+            raise ValueError(f"{type(self).__name__}: interval = {interval!r} must be an integer >= 1 "
+                             "(log every interval-th communication point)")
+        self.variables = None if variables is None else list(variables)
+        self.interval = interval
+        self.names: list = []
+
+    def bind(self, columns: list, default: list, meta: dict) -> None:
+        """The master's row layout ``columns`` (qualified names); ``default``: the scenario's [log] list."""
+        names = default if self.variables is None else self.variables
+        unknown = [v for v in names if v not in columns]
+        if unknown:
+            raise ValueError(f"{type(self).__name__}: variables {unknown} are not logged by this run; "
+                             f"loggable: {columns} (add them to the scenario's [log] variables)")
+        self.names = list(names)
+        self._index = [columns.index(v) for v in names]
+        self.meta = meta
+
+    def rows_kept(self, n_rows: int) -> int:
+        """How many of ``n_rows`` logged rows this observer keeps."""
+        return -(-n_rows // self.interval)
+
+    def bytes_needed(self, n_rows: int) -> tuple[int, int]:
+        """(memory, disk) in bytes this observer needs for a run of ``n_rows`` rows (pre-flight)."""
+        return 0, 0
+
+    def start(self, rows_per_block: int) -> None:
+        """Before the first step (after the pre-flight): open what the observer writes to."""
+
+    def observe(self, first_row: int, time_s: np.ndarray, rows: np.ndarray) -> None:
+        start = (-first_row) % self.interval
+        if start < len(time_s):
+            self.write_block(time_s[start::self.interval], rows[start::self.interval][:, self._index])
+
+    def write_block(self, time_s: np.ndarray, values: np.ndarray) -> None:
+        """The kept rows of one block: ``time_s`` (s) and ``values[:, j]`` for ``self.names[j]`` (copies)."""
+        raise NotImplementedError
+
+    def finish(self, meta: dict):
+        """The run ended (``meta['status']``: complete, failed or interrupted); returns what it made."""
+
+    def abort(self) -> None:
+        """The run cannot keep results (an error before or while writing): leave nothing behind."""
+
+
+class ParquetObserver(Observer):
+    """Streams the kept rows into the results file ``path`` (one row group per block)."""
+
+    def __init__(self, path: str | Path, variables=None, interval: int = 1):
+        super().__init__(variables, interval)
+        self.path = Path(path)
+        self.writer = None
+        self.written = None   # the results file, once finished
+
+    def bytes_needed(self, n_rows: int) -> tuple[int, int]:
+        # disk: the uncompressed values (float64 signals hardly compress) and a margin for the footer
+        return 0, 8 * (1 + len(self.names)) * self.rows_kept(n_rows) + (1 << 20)
+
+    def start(self, rows_per_block: int) -> None:
+        self.writer = ResultsWriter(self.path, self.names, self._file_meta(self.meta),
+                                    self.rows_kept(rows_per_block))
+
+    def write_block(self, time_s, values) -> None:
+        self.writer.write(time_s, [values[:, j] for j in range(values.shape[1])])
+
+    def finish(self, meta: dict) -> Path:
+        self.written = self.writer.close({**self._file_meta(meta), "rows": self.writer.rows})
+        return self.written
+
+    def _file_meta(self, meta: dict) -> dict:
+        out = {**meta, "columns": {q: meta["columns"][q] for q in self.names}}
+        if self.interval != 1:
+            out["interval"] = self.interval  # every interval-th communication point
+        return out
+
+    def abort(self) -> None:
+        if self.writer is not None:
+            self.writer.abort()
+
+
+class MemoryObserver(Observer):
+    """Keeps the kept rows in memory; :meth:`finish` returns them as a DataFrame (``time`` in s, one column
+    per variable, ``attrs['metadata']``)."""
+
+    def __init__(self, variables=None, interval: int = 1):
+        super().__init__(variables, interval)
+        self._blocks: list = []
+
+    def bytes_needed(self, n_rows: int) -> tuple[int, int]:
+        # the blocks, and their concatenation into the DataFrame's columns at the end
+        return 2 * 8 * (1 + len(self.names)) * self.rows_kept(n_rows), 0
+
+    def write_block(self, time_s, values) -> None:
+        self._blocks.append((np.array(time_s), values))
+
+    def finish(self, meta: dict) -> pd.DataFrame:
+        blocks, self._blocks = self._blocks, []
+        time_s = np.concatenate([b[0] for b in blocks]) if blocks else np.empty(0)
+        values = np.concatenate([b[1] for b in blocks]) if blocks else np.empty((0, len(self.names)))
+        df = pd.DataFrame({"time": time_s, **{n: values[:, j] for j, n in enumerate(self.names)}})
+        df.attrs["metadata"] = meta
+        return df
+
+    def abort(self) -> None:
+        self._blocks = []
