@@ -15,7 +15,7 @@ import pandas as pd
 
 from cemg.analysis.pipeline import analyse_signal
 from cemg.analysis.sampling import sampling_rate
-from cemg.cosim.results import read_results
+from cemg.cosim.results import ResultsFileError, read_results
 from cemg.study import report as study_report
 
 CHANNELS = {"vibration": "mechanical.y_p", "current": "electrical.i_as"}
@@ -33,15 +33,23 @@ def mesh_order_of(meta: dict, alias: str = "mechanical") -> int:
 
 
 def analyse_results(path, *, channel="mechanical.y_p", angle_channel="mechanical.theta_p", mesh_order=None,
-                    **kwargs):
+                    allow_incomplete=False, **kwargs):
     """Read a results file (:func:`cemg.cosim.results.read_results`) and run
     :func:`cemg.analysis.pipeline.analyse_signal` on one of its channels.
 
     ``channel``: the signal column; ``angle_channel``: the shaft angle column (rad); ``mesh_order``: default
     the run's own ``Z_p`` (:func:`mesh_order_of`). The sampling rate comes from the ``time`` column (which
     must be uniform). Adds a ``file`` column. Other keyword arguments go to ``analyse_signal``.
+
+    A run that did not complete (metadata ``status`` failed, interrupted or incomplete) covers less than
+    its scenario's window: refused with :class:`ResultsFileError` unless ``allow_incomplete`` is True.
     """
     df, meta = read_results(path, columns=[channel, angle_channel])
+    status = meta.get("status", "complete")
+    if status != "complete" and not allow_incomplete:
+        raise ResultsFileError(f"results file {path}: status = {status!r} ({meta.get('rows')} rows, stopped at "
+                               f"t = {meta.get('stopped_at_s')} s: {meta.get('error')}); analyse it anyway with "
+                               f"allow_incomplete=True")
     fs = sampling_rate(df["time"].to_numpy())
     order = mesh_order if mesh_order is not None else mesh_order_of(meta, angle_channel.split(".")[0])
     out = analyse_signal(df[channel].to_numpy(), fs, df[angle_channel].to_numpy(), channel=channel,

@@ -409,8 +409,12 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ------------------------------------------------------------------ FMU state */
 
+#define STATE_MAGIC 0x474D4543u       /* "CEMG": the first bytes of every state of this layer */
+
 typedef struct {
-    char guid[sizeof MODEL_GUID];      /* checked when a serialized state is read back */
+    unsigned magic;                    /* STATE_MAGIC */
+    char guid[sizeof MODEL_GUID];      /* the model the state belongs to */
+    int kind;                          /* the instance kind it was taken from (fmi2CoSimulation) */
     LayerState state;
     int initialized;
     double time, startTime;
@@ -427,7 +431,9 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         if (!s) return fail(m, "fmi2GetFMUstate: out of memory");
         *FMUstate = s;
     }
+    s->magic = STATE_MAGIC;
     memcpy(s->guid, MODEL_GUID, sizeof s->guid);
+    s->kind = (int)fmi2CoSimulation;  /* fmi2Instantiate accepts no other kind */
     s->state = m->state;
     s->initialized = m->initialized;
     s->time = m->time;
@@ -441,6 +447,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     if (not_allowed(m, "fmi2SetFMUstate", ALL_STATES)) return fmi2Error;
     if (!FMUstate) return fail(m, "fmi2SetFMUstate: FMUstate is NULL");
     const SavedState *s = (const SavedState *)FMUstate;
+    /* A state of another model (another FMU's fmi2GetFMUstate) would put foreign bytes into ModelData
+     * (FMI 2.0.4 2.1.8: a state may only be restored into an instance of the FMU that produced it). Every
+     * state of this layer starts with the magic and the GUID, so they can be compared without reading
+     * past the end of a foreign state. */
+    if (s->magic != STATE_MAGIC || memcmp(s->guid, MODEL_GUID, sizeof s->guid) != 0 ||
+        s->kind != (int)fmi2CoSimulation)
+        return fail(m, "fmi2SetFMUstate: the state does not belong to this model and instance kind (%s %s, "
+                       "co-simulation): it comes from another FMU", MODEL_NAME, MODEL_GUID);
     /* Resources (tables) are parameters loaded at initialisation and are not part of the state: a state
      * saved after initialisation is restored into an instance that has been initialised too (in any
      * state, Error included: FMI 2.0.4 2.1.3 restarts after fmi2Error this way); one saved before
@@ -489,7 +503,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                     size, sizeof(SavedState));
     SavedState s;
     memcpy(&s, serializedState, sizeof s);
-    if (memcmp(s.guid, MODEL_GUID, sizeof s.guid) != 0 || s.data.n_substeps < 1 ||
+    if (s.magic != STATE_MAGIC || memcmp(s.guid, MODEL_GUID, sizeof s.guid) != 0 ||
+        s.kind != (int)fmi2CoSimulation || s.data.n_substeps < 1 ||
         !(s.state & ALL_STATES) || (s.state & (s.state - 1)))
         return fail(m, "fmi2DeSerializeFMUstate: the bytes are not a serialized state of %s %s", MODEL_NAME,
                     MODEL_GUID);

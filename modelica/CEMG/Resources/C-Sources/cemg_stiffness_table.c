@@ -42,6 +42,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#if !defined(S_ISREG) && defined(S_IFMT)
+#define S_ISREG(mode) (((mode) & S_IFMT) == S_IFREG) /* MSVC */
+#endif
 
 #if defined(CEMG_STANDALONE)
 #define CEMG_API
@@ -118,7 +122,11 @@ static int cemg_is_blank(const char *s) {
     return 1;
 }
 
+/* A regular file only: opening a FIFO for reading waits for a writer forever (POSIX open()), and a
+ * folder or a device is no table either. */
 static int cemg_file_exists(const char *path) {
+    struct stat st;
+    if (stat(path, &st) != 0 || !S_ISREG(st.st_mode)) return 0;
     FILE *f = fopen(path, "r");
     if (!f) return 0;
     fclose(f);
