@@ -3,11 +3,15 @@ every logged variable of the default scenario recorded at every step) on one cor
 fmpy master (Gauss-Seidel as shipped, and Jacobi) beside libcosim (libcosimpy) running the same two
 FMUs with the same parameters and connections, in the same process and run.
 
-    python bench/bench_coupled.py [--duration 4.0] [--cpu 0]
+    python bench/bench_coupled.py [--duration 4.0] [--cpu 0] [--against REV [--repeats 3]]
 
 Prints the wall time of each, the real-time factor (wall / simulated), and how far apart the results
 are (libcosim's fixed-step algorithm steps every FMU on the values of the previous communication point,
 which is the master's Jacobi; Gauss-Seidel differs from both by O(h)).
+
+``--against REV``: instead, the shipped run as the default job makes it (Gauss-Seidel, results file
+written) with this checkout's master and with the master of git revision REV, alternately, ``--repeats``
+times each in the same process, and the best and median wall time of each.
 """
 from __future__ import annotations
 
@@ -30,7 +34,7 @@ DEFAULT = Path(__file__).resolve().parent.parent / "study" / "scenarios" / "defa
 H_NS = 10_000  # 10 us
 
 
-def master_run(duration: float, algorithm: str):
+def master_run(duration: float, algorithm: str, output=None, run=None):
     text = DEFAULT.read_text()
     doc = tomllib.loads(text)
     sim = doc["simulation"]
@@ -39,8 +43,41 @@ def master_run(duration: float, algorithm: str):
     text = text.replace('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"')
     sc = parse_scenario(text, source=f"bench ({algorithm})", base_dir=DEFAULT.parent)
     t0 = time.perf_counter()
-    df = run_scenario(sc, write=False, progress=False)
+    df = (run or run_scenario)(sc, output=output, write=output is not None, progress=False)
     return time.perf_counter() - t0, df, sc
+
+
+def master_at(rev: str):
+    """``run_scenario`` of the master at git revision ``rev`` (loaded beside this checkout's)."""
+    import importlib.util
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parent.parent
+    source = subprocess.run(["git", "show", f"{rev}:cosim/cosim_master.py"], cwd=root, check=True,
+                            capture_output=True, text=True).stdout
+    path = Path(tempfile.mkdtemp()) / "master_at_rev.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("master_at_rev", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.run_scenario
+
+
+def compare(duration: float, rev: str, repeats: int) -> None:
+    import tempfile
+
+    runs = {"this checkout": run_scenario, f"master at {rev}": master_at(rev)}
+    out = Path(tempfile.mkdtemp()) / "default.parquet"
+    walls = {name: [] for name in runs}
+    for name, run in runs.items():
+        master_run(0.05, "gauss-seidel", out, run)          # warm-up
+    for _ in range(repeats):
+        for name, run in runs.items():
+            walls[name].append(master_run(duration, "gauss-seidel", out, run)[0])
+    print(f"  {duration:g} s Gauss-Seidel with its results file, {repeats} runs each, alternating:")
+    for name, w in walls.items():
+        print(f"  {name:28s} best {min(w):6.2f} s   median {float(np.median(w)):6.2f} s")
 
 
 def libcosim_run(duration: float, sc):
@@ -99,6 +136,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=4.0, help="simulated seconds (default 4)")
     p.add_argument("--cpu", type=int, default=0, help="the one core to run on (default 0)")
+    p.add_argument("--against", metavar="REV", help="compare with the master of this git revision")
+    p.add_argument("--repeats", type=int, default=3, help="runs of each master with --against (default 3)")
     args = p.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.cpu})
@@ -107,6 +146,9 @@ def main(argv=None) -> int:
     n = int(round(args.duration / 1e-5))
     print(f"coupled co-simulation: {args.duration:g} s simulated = {n} steps of 10 us, InductionMotor + GearPair, "
           f"one core (cpu {args.cpu})")
+    if args.against:
+        compare(args.duration, args.against, args.repeats)
+        return 0
     master_run(0.05, "gauss-seidel")                       # warm-up (FMU extraction, imports)
     w_gs, df_gs, sc = master_run(args.duration, "gauss-seidel")
     w_j, df_j, _ = master_run(args.duration, "jacobi")

@@ -77,6 +77,7 @@ def main(argv=None) -> int:
     sub.add_parser("study", help="the reference study (see cemg study --help)")
     args = p.parse_args(argv)
     from cemg.fmus.builder import FMUBuildError
+    from cemg.cosim.cosim_master import CosimError, RunInterrupted
     from cemg.cosim.scenario import ScenarioError
     from cemg.study.case import CaseError
 
@@ -86,7 +87,13 @@ def main(argv=None) -> int:
             p.error(f"unknown FMU(s) {unknown}; the project's FMUs: {', '.join(MODELS)}")
     try:
         return args.func(args)
-    except (ScenarioError, FMUBuildError, CaseError) as exc:
+    except RunInterrupted as exc:       # SIGTERM / SIGHUP: what was logged is written, marked interrupted
+        print(f"error: {exc}", file=sys.stderr)
+        return 128 + exc.signum
+    except KeyboardInterrupt as exc:
+        print(f"error: {exc or 'interrupted'}", file=sys.stderr)
+        return 130                      # 128 + SIGINT, as a shell reports it
+    except (ScenarioError, FMUBuildError, CaseError, CosimError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -347,7 +347,6 @@ def _preflight(sc: Scenario, observers: list, n_block: int, row_bytes: int) -> N
     preflight.check_memory(sc, memory, f"the row buffer and the results kept in memory ({sc.n_log} rows)")
     for ob in observers:
         if isinstance(ob, ParquetObserver):
-            preflight.check_output_path(sc, ob.path)
             preflight.check_disk(sc, ob.path, ob.bytes_needed(sc.n_log)[1])
 
 
@@ -389,8 +388,7 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
     validate(sc, descriptions)
     resolve_file_parameters(sc, descriptions)
     preflight.check_time_grid(sc)
-    default_observers = observers is None
-    if default_observers:
+    if observers is None:
         observers = ([ParquetObserver(out_path)] if write else []) + [MemoryObserver()]
     for ob in observers:
         if isinstance(ob, ParquetObserver):
@@ -407,7 +405,6 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                      "model_name": descriptions[a].modelName, "guid": descriptions[a].guid,
                      "parameters": sc.fmus[a].parameters, "inputs": sc.fmus[a].inputs,
                      "parameter_values": _parameter_values(descriptions[a], sc.fmus[a].parameters)} for a in sc.fmus},
-        "columns": {q: _describe(descriptions, q) for q in sc.log},
         "labels": sc.labels,
         "versions": _versions(),
     }
@@ -431,7 +428,7 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                 u.call("fmi2ExitInitializationMode", u.slave.exitInitializationMode)
             plan = _make_plan(sc, units)
             ncol = len(plan.columns)
-            meta["columns"] = {q: _describe(descriptions, q) for q in plan.columns}
+            meta["columns"] = {q: _describe(descriptions, q) for q in plan.columns}  # each observer keeps its own
             row_bytes = 8 * ncol
             n_block = max(1, min(n_log, ROW_BUFFER_BYTES // row_bytes))
             try:
@@ -441,7 +438,7 @@ def run_scenario(scenario: Scenario | str | Path, output: str | Path | None = No
                 raise CosimError(f"{sc.source}: {exc}") from None
             _preflight(sc, observers, n_block, row_bytes)
             for ob in observers:
-                ob.start(n_block)
+                ob.start(n_block, n_log)
                 started.append(ob)
             buf = np.zeros((n_block, ncol))
             scratch = np.zeros((1, ncol))

@@ -55,8 +55,10 @@ class Observer:
         """(memory, disk) in bytes this observer needs for a run of ``n_rows`` rows (pre-flight)."""
         return 0, 0
 
-    def start(self, rows_per_block: int) -> None:
-        """Before the first step (after the pre-flight): open what the observer writes to."""
+    def start(self, rows_per_block: int, n_rows: int) -> None:
+        """Before the first step (after the pre-flight): open what the observer writes to. The master
+        hands over at most ``rows_per_block`` rows at a time and ``n_rows`` in all (fewer if the run stops
+        early)."""
 
     def observe(self, first_row: int, time_s: np.ndarray, rows: np.ndarray) -> None:
         start = (-first_row) % self.interval
@@ -73,6 +75,13 @@ class Observer:
     def abort(self) -> None:
         """The run cannot keep results (an error before or while writing): leave nothing behind."""
 
+    def kept_meta(self, meta: dict) -> dict:
+        """The run's metadata as it applies to what this observer keeps (its columns, its interval)."""
+        out = {**meta, "columns": {q: meta["columns"][q] for q in self.names}}
+        if self.interval != 1:
+            out["interval"] = self.interval  # every interval-th communication point
+        return out
+
 
 class ParquetObserver(Observer):
     """Streams the kept rows into the results file ``path`` (one row group per block)."""
@@ -87,22 +96,17 @@ class ParquetObserver(Observer):
         # disk: the uncompressed values (float64 signals hardly compress) and a margin for the footer
         return 0, 8 * (1 + len(self.names)) * self.rows_kept(n_rows) + (1 << 20)
 
-    def start(self, rows_per_block: int) -> None:
-        self.writer = ResultsWriter(self.path, self.names, self._file_meta(self.meta),
+    def start(self, rows_per_block: int, n_rows: int) -> None:
+        self.writer = ResultsWriter(self.path, self.names, self.kept_meta(self.meta),
                                     self.rows_kept(rows_per_block))
 
     def write_block(self, time_s, values) -> None:
         self.writer.write(time_s, [values[:, j] for j in range(values.shape[1])])
 
     def finish(self, meta: dict) -> Path:
-        self.written = self.writer.close({**self._file_meta(meta), "rows": self.writer.rows})
+        self.written = self.writer.close({**self.kept_meta(meta), "rows": self.writer.rows})
         return self.written
 
-    def _file_meta(self, meta: dict) -> dict:
-        out = {**meta, "columns": {q: meta["columns"][q] for q in self.names}}
-        if self.interval != 1:
-            out["interval"] = self.interval  # every interval-th communication point
-        return out
 
     def abort(self) -> None:
         if self.writer is not None:
@@ -110,27 +114,36 @@ class ParquetObserver(Observer):
 
 
 class MemoryObserver(Observer):
-    """Keeps the kept rows in memory; :meth:`finish` returns them as a DataFrame (``time`` in s, one column
-    per variable, ``attrs['metadata']``)."""
+    """Keeps the kept rows in memory, one preallocated array per column (so the DataFrame costs the rows
+    once, nothing more); :meth:`finish` returns them as a DataFrame (``time`` in s, one column per
+    variable, ``attrs['metadata']``)."""
 
     def __init__(self, variables=None, interval: int = 1):
         super().__init__(variables, interval)
-        self._blocks: list = []
+        self._columns: dict = {}
+        self._rows = 0
 
     def bytes_needed(self, n_rows: int) -> tuple[int, int]:
-        # the blocks, and their concatenation into the DataFrame's columns at the end
-        return 2 * 8 * (1 + len(self.names)) * self.rows_kept(n_rows), 0
+        return 8 * (1 + len(self.names)) * self.rows_kept(n_rows), 0
+
+    def start(self, rows_per_block: int, n_rows: int) -> None:
+        n = self.rows_kept(n_rows)
+        self._columns = {name: np.empty(n) for name in ["time"] + self.names}
+        self._rows = 0
 
     def write_block(self, time_s, values) -> None:
-        self._blocks.append((np.array(time_s), values))
+        a, b = self._rows, self._rows + len(time_s)
+        self._columns["time"][a:b] = time_s
+        for j, name in enumerate(self.names):
+            self._columns[name][a:b] = values[:, j]
+        self._rows = b
 
     def finish(self, meta: dict) -> pd.DataFrame:
-        blocks, self._blocks = self._blocks, []
-        time_s = np.concatenate([b[0] for b in blocks]) if blocks else np.empty(0)
-        values = np.concatenate([b[1] for b in blocks]) if blocks else np.empty((0, len(self.names)))
-        df = pd.DataFrame({"time": time_s, **{n: values[:, j] for j, n in enumerate(self.names)}})
-        df.attrs["metadata"] = meta
+        columns, self._columns = self._columns, {}
+        # copy=False: the arrays become the DataFrame's columns as they are (no second copy)
+        df = pd.DataFrame({k: v[:self._rows] for k, v in columns.items()}, copy=False)
+        df.attrs["metadata"] = {**self.kept_meta(meta), "rows": self._rows}
         return df
 
     def abort(self) -> None:
-        self._blocks = []
+        self._columns = {}

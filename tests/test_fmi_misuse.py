@@ -2,6 +2,7 @@
 names the problem; none crashes the test process (FMI 2.0.4 section 4.2.4 state machine)."""
 import ctypes
 import math
+import time
 
 import pytest
 from fmpy import extract
@@ -213,3 +214,25 @@ def test_fmu_state_get_set_and_serialise(fmu):
     assert fmu.get("T_e", "i_as")[1] == first
     fmu.f["fmi2FreeFMUstate"](fmu.c, ctypes.byref(state))
     fmu.f["fmi2FreeFMUstate"](fmu.c, ctypes.byref(restored))
+
+
+def test_set_fmu_state_refuses_a_state_of_another_model(fmu, gear_fmu):
+    """A motor state put into the gear pair was accepted and the gear's next step spun at 100 % CPU on the
+    motor's bytes; now it is refused, and the gear's own state still restores and steps."""
+    gear = Harness(gear_fmu, instance_name="gear")
+    try:
+        fmu.init()
+        gear.init()
+        foreign, own = ctypes.c_void_p(), ctypes.c_void_p()
+        assert fmu.f["fmi2GetFMUstate"](fmu.c, ctypes.byref(foreign)) == OK
+        assert gear.f["fmi2GetFMUstate"](gear.c, ctypes.byref(own)) == OK
+        expect_error(gear, gear.f["fmi2SetFMUstate"](gear.c, foreign), "fmi2SetFMUstate",
+                     "does not belong to this model", "GearPair")
+        assert gear.f["fmi2SetFMUstate"](gear.c, own) == OK, gear.last()
+        t0 = time.perf_counter()
+        assert gear.step(0.0, 1e-5) == OK, gear.last()
+        assert time.perf_counter() - t0 < 1.0
+        fmu.f["fmi2FreeFMUstate"](fmu.c, ctypes.byref(foreign))
+        gear.f["fmi2FreeFMUstate"](gear.c, ctypes.byref(own))
+    finally:
+        gear.free()
