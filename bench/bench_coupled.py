@@ -60,6 +60,7 @@ def master_at(rev: str):
     path.write_text(source)
     spec = importlib.util.spec_from_file_location("master_at_rev", path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # (its dataclasses look their module up)
     spec.loader.exec_module(module)
     return module.run_scenario
 

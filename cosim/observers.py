@@ -4,7 +4,8 @@ and where, is the observer's business.
 
 An observer sees the run's row layout once (:meth:`Observer.bind`), then blocks of rows
 (:meth:`Observer.observe`: global index of the first row, ``time`` in s, and a ``(rows, columns)`` view of
-the master's row buffer, valid only during the call), and how the run ended (:meth:`Observer.finish` with
+the master's row buffer, valid only during the call; the observer's :meth:`Observer.write_block` gets
+views of its own columns), and how the run ended (:meth:`Observer.finish` with
 the final metadata; :meth:`Observer.abort` when it must leave nothing behind). Each observer can keep a
 subset of the variables (``variables``) and every k-th communication point (``interval``).
 
@@ -63,10 +64,12 @@ class Observer:
     def observe(self, first_row: int, time_s: np.ndarray, rows: np.ndarray) -> None:
         start = (-first_row) % self.interval
         if start < len(time_s):
-            self.write_block(time_s[start::self.interval], rows[start::self.interval][:, self._index])
+            kept = rows[start::self.interval]
+            self.write_block(time_s[start::self.interval], [kept[:, j] for j in self._index])
 
-    def write_block(self, time_s: np.ndarray, values: np.ndarray) -> None:
-        """The kept rows of one block: ``time_s`` (s) and ``values[:, j]`` for ``self.names[j]`` (copies)."""
+    def write_block(self, time_s: np.ndarray, columns: list) -> None:
+        """The kept rows of one block: ``time_s`` (s) and ``columns[j]`` for ``self.names[j]``: views of the
+        master's buffer, valid only during the call (copy what is kept)."""
         raise NotImplementedError
 
     def finish(self, meta: dict):
@@ -100,8 +103,8 @@ class ParquetObserver(Observer):
         self.writer = ResultsWriter(self.path, self.names, self.kept_meta(self.meta),
                                     self.rows_kept(rows_per_block))
 
-    def write_block(self, time_s, values) -> None:
-        self.writer.write(time_s, [values[:, j] for j in range(values.shape[1])])
+    def write_block(self, time_s, columns) -> None:
+        self.writer.write(time_s, columns)
 
     def finish(self, meta: dict) -> Path:
         self.written = self.writer.close({**self.kept_meta(meta), "rows": self.writer.rows})
@@ -131,11 +134,11 @@ class MemoryObserver(Observer):
         self._columns = {name: np.empty(n) for name in ["time"] + self.names}
         self._rows = 0
 
-    def write_block(self, time_s, values) -> None:
+    def write_block(self, time_s, columns) -> None:
         a, b = self._rows, self._rows + len(time_s)
         self._columns["time"][a:b] = time_s
-        for j, name in enumerate(self.names):
-            self._columns[name][a:b] = values[:, j]
+        for name, values in zip(self.names, columns):
+            self._columns[name][a:b] = values
         self._rows = b
 
     def finish(self, meta: dict) -> pd.DataFrame:

@@ -144,19 +144,18 @@ class ResultsWriter:
             except Exception:  # the file goes anyway
                 pass
             self._writer = None
-        for p in (self.part, self.sidecar):
-            try:
-                p.unlink()
-            except FileNotFoundError:
-                pass
+        try:
+            self.part.unlink()
+        except FileNotFoundError:
+            pass
         self._release()
 
     def _release(self) -> None:
-        for p in (self.sidecar,):
-            try:
-                p.unlink()
-            except FileNotFoundError:
-                pass
+        """The run's file is final or gone: the recovery record and the lock go."""
+        try:
+            self.sidecar.unlink()
+        except FileNotFoundError:
+            pass
         if self._lock_fd is not None:
             try:
                 self._lock_path.unlink()  # while still locked: a waiting writer re-checks the path (see _lock)

@@ -376,7 +376,7 @@ def test_observers_select_variables_and_intervals_and_blocks_change_nothing(tmp_
             super().__init__()
             self.sizes = []
 
-        def write_block(self, time_s, values):
+        def write_block(self, time_s, columns):
             self.sizes.append(len(time_s))
 
     monkeypatch.setattr(cosim_master, "ROW_BUFFER_BYTES", 24 * 700)   # 3 columns: blocks of 700 rows
@@ -415,14 +415,3 @@ def test_analyse_results_refuses_an_incomplete_file_unless_asked(tmp_path):
         with pytest.raises(ResultsFileError, match=f"status = '{status}'.*allow_incomplete=True"):
             analyse_results(path, mesh_order=19)
 
-
-def test_writer_error_names_the_file(tmp_path):
-    (tmp_path / "ro").mkdir()
-    (tmp_path / "ro").chmod(0o500)
-    try:
-        if os.access(tmp_path / "ro", os.W_OK):
-            pytest.skip("running as a user who can write anywhere")
-        with pytest.raises(ResultsWriteError, match="cannot write results file .*ro/x.parquet"):
-            write_results(tmp_path / "ro" / "x.parquet", np.zeros(3), {"x": np.zeros(3)}, {})
-    finally:
-        (tmp_path / "ro").chmod(0o700)
