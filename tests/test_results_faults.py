@@ -125,11 +125,12 @@ def start_killable(tmp_path, out):
     proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(sc), "-o", str(out), "--no-progress"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 60
-    while not list(tmp_path.glob("*.part")):           # the run has started writing
+    # the first row group (5000 rows x 3 columns x 8 bytes, compressed a little) is on disk
+    while not any(p.stat().st_size > 60_000 for p in tmp_path.glob("*.part")):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline
         time.sleep(0.01)
-    delay = random.uniform(0.1, 0.8)
+    delay = random.uniform(0.05, 0.5)                  # (writing a row group takes milliseconds)
     time.sleep(delay)
     return proc, sc, delay
 
