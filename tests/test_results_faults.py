@@ -317,7 +317,7 @@ def test_gear_fmu_does_not_open_a_fifo_as_its_table(tmp_path, gear_fmu):
                        text=True, timeout=60, cwd=Path(__file__).parent)   # (it hung forever before)
     assert r.returncode == 0, r.stderr
     status, message = r.stdout.split(" ", 1)
-    assert int(status) >= 3 and "no such file" in message and str(fifo) in message, r.stdout
+    assert int(status) >= 3 and f"'{fifo}' (not a regular file)" in message, r.stdout
 
 
 # ------------------------------------------------------------------------------ broken FMUs

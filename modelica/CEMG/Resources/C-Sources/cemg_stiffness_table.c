@@ -122,11 +122,12 @@ static int cemg_is_blank(const char *s) {
     return 1;
 }
 
-/* A regular file only: opening a FIFO for reading waits for a writer forever (POSIX open()), and a
- * folder or a device is no table either. */
+/* 1: a regular file that opens; -1: something else is there (opening a FIFO for reading waits for a
+ * writer forever, POSIX open(); a folder or a device is no table either); 0: nothing. */
 static int cemg_file_exists(const char *path) {
     struct stat st;
-    if (stat(path, &st) != 0 || !S_ISREG(st.st_mode)) return 0;
+    if (stat(path, &st) != 0) return 0;
+    if (!S_ISREG(st.st_mode)) return -1;
     FILE *f = fopen(path, "r");
     if (!f) return 0;
     fclose(f);
@@ -168,9 +169,14 @@ static int cemg_resolve(const CemgTableEnv *env, const char *spec, char *out, si
                 else continue;
                 size_t used = strlen(tried);
                 cemg_join(tried + used, ntried - used, used ? ", '" : "'", path, "'");
-                if (cemg_file_exists(path)) {
+                const int found = cemg_file_exists(path);
+                if (found > 0) {
                     cemg_join(out, nout, path, NULL, NULL);
                     return 1;
+                }
+                if (found < 0) {
+                    used = strlen(tried);
+                    cemg_join(tried + used, ntried - used, " (not a regular file)", NULL, NULL);
                 }
             }
         }
