@@ -18,7 +18,7 @@ temporary name, fsync, atomic rename, explicit incomplete markers; ``docs/result
 - beside the ``.part`` file a small JSON file (``.part.json``) records the columns and rows per row
   group, so that after a SIGKILL :func:`recover_results` can read every row group that reached the disk
   (the Parquet footer, which holds their offsets, is written only at the end) and write a complete file
-  whose status is ``incomplete``.
+  whose status is ``incomplete``; the same after the disk filled up mid-run (the ``.part`` is kept).
 """
 from __future__ import annotations
 
@@ -96,6 +96,7 @@ class ResultsWriter:
         self.sidecar = self.path.with_name(f"{self.path.name}.{token}{SIDECAR_SUFFIX}")
         self._writer = None
         self._lock_fd = None
+        self.kept = False        # True: a write failed after whole row groups, the .part is kept for recovery
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._lock_fd = _lock(self._lock_path)
@@ -117,8 +118,13 @@ class ResultsWriter:
         try:
             self._writer.write_table(pa.Table.from_arrays(arrays, schema=self._schema), row_group_size=len(time_s))
         except OSError as exc:
-            self.abort()
-            raise ResultsWriteError(f"cannot write results file {self.path} (after {self.rows} rows): {exc}") from None
+            if self.rows == 0:
+                self.abort()
+                raise ResultsWriteError(f"cannot write results file {self.path}: {exc}") from None
+            self._keep_for_recovery()
+            raise ResultsWriteError(f"cannot write results file {self.path} after {self.rows} rows: {exc}; those rows "
+                                    f"are in {self.part}: recover them with cemg.cosim.results.recover_results "
+                                    f"when there is room") from None
         self.rows += len(time_s)
 
     def close(self, metadata: dict) -> Path:
@@ -136,8 +142,19 @@ class ResultsWriter:
         self._release()
         return self.path
 
+    def _keep_for_recovery(self) -> None:
+        """The disk is full (or the file size limit reached) after whole row groups: keep the ``.part`` and
+        its record for :func:`recover_results` instead of losing them; no footer is attempted (pyarrow's
+        own attempt when the writer goes is harmless: recovery reads the pages from the start)."""
+        self.kept = True
+        self._writer.is_open = False  # no second, noisy close from its __del__
+        self._writer = None
+        self._unlock()
+
     def abort(self) -> None:
         """Remove the temporary files and the lock; nothing appears under the final name."""
+        if self.kept:
+            return
         if self._writer is not None:
             try:
                 self._writer.close()
@@ -156,6 +173,9 @@ class ResultsWriter:
             self.sidecar.unlink()
         except FileNotFoundError:
             pass
+        self._unlock()
+
+    def _unlock(self) -> None:
         if self._lock_fd is not None:
             try:
                 self._lock_path.unlink()  # while still locked: a waiting writer re-checks the path (see _lock)

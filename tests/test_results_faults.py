@@ -213,13 +213,18 @@ except ResultsWriteError as exc:
 """
 
 
-def test_disk_full_while_writing_leaves_nothing_half_written(tmp_path):
+def test_disk_full_while_writing_keeps_the_written_rows_for_recovery(tmp_path):
     out = tmp_path / "full.parquet"
     r = subprocess.run([sys.executable, "-c", WRITE_UNDER_LIMIT, str(out)], capture_output=True, text=True,
                        timeout=120, preexec_fn=_limit_file_size(1_500_000))
-    assert r.returncode == 3, (r.stdout, r.stderr)
-    assert str(out) in r.stdout and "File too large" in r.stdout and "rows" in r.stdout, r.stdout
-    assert not out.exists() and leftovers(tmp_path, tmp_path) == []
+    assert r.returncode == 3 and r.stderr == "", (r.stdout, r.stderr)
+    message = r.stdout.strip()
+    assert "\n" not in message and str(out) in message and "File too large" in message, message
+    assert "recover_results" in message and not out.exists()      # nothing half-written under the final name
+    df, meta = read_results(recover_results(next(tmp_path.glob("*.part"))))
+    assert meta["status"] == "incomplete" and len(df) > 0 and len(df) % 50_000 == 0
+    np.testing.assert_array_equal(df["x"].to_numpy()[:50_000], np.random.default_rng(0).random(50_000))
+    assert leftovers(tmp_path, tmp_path) == []
 
 
 @pytest.mark.parametrize("where,words", [
