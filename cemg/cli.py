@@ -3,6 +3,7 @@
     cemg run                 build the FMUs, run the default co-simulation and its analysis
     cemg build [NAME ...] [-o DIR]   (re)build the FMUs into the per-user cache (and copy them to DIR)
     cemg simulate SCENARIO   run one scenario file
+    cemg recover PART        a readable results file from what a killed run left (its .part file)
     cemg stiffness           write the mesh stiffness tables (and the stiffness figure)
     cemg study               the reference study: 8 cases x 2 SNR x 2 channels x seeds
 """
@@ -29,6 +30,15 @@ def _simulate(args) -> int:
 
     argv = [args.scenario] + (["-o", args.output] if args.output else []) + (["--no-progress"] if args.no_progress else [])
     return master_main(argv)
+
+
+def _recover(args) -> int:
+    from cemg.cosim.results import read_metadata, recover_results
+
+    path = recover_results(args.part, args.output)
+    meta = read_metadata(path)
+    print(f"wrote {path} ({meta['rows']} rows up to t = {meta['stopped_at_s']} s, status {meta['status']})")
+    return 0
 
 
 def _run(args) -> int:
@@ -73,11 +83,16 @@ def main(argv=None) -> int:
     s.add_argument("-o", "--output")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=_simulate)
+    s = sub.add_parser("recover", help="write a readable results file from the .part file a killed run left")
+    s.add_argument("part", help="the <results>.<pid>-<random>.part file")
+    s.add_argument("-o", "--output", help="where to write it (default: the run's results path)")
+    s.set_defaults(func=_recover)
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
     sub.add_parser("study", help="the reference study (see cemg study --help)")
     args = p.parse_args(argv)
     from cemg.fmus.builder import FMUBuildError
     from cemg.cosim.cosim_master import CosimError, RunInterrupted
+    from cemg.cosim.results import ResultsFileError
     from cemg.cosim.scenario import ScenarioError
     from cemg.study.case import CaseError
 
@@ -93,7 +108,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt as exc:
         print(f"error: {exc or 'interrupted'}", file=sys.stderr)
         return 130                      # 128 + SIGINT, as a shell reports it
-    except (ScenarioError, FMUBuildError, CaseError, CosimError) as exc:
+    except (ScenarioError, FMUBuildError, CaseError, CosimError, ResultsFileError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

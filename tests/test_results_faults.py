@@ -168,13 +168,17 @@ def test_sigkill_mid_run_leaves_row_groups_that_recover(tmp_path, long_reference
     part = next(tmp_path.glob("*.part"))
     with pytest.raises(ResultsFileError, match="recover_results"):
         read_results(part)
-    recovered = recover_results(part)
-    assert recovered == out
+    r = subprocess.run([sys.executable, "-m", "cemg", "recover", str(part)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0 and r.stdout.startswith(f"wrote {out} ("), (r.stdout, r.stderr)
     df, meta = read_results(out)
     assert meta["status"] == "incomplete" and meta["rows"] == len(df) and len(df) % 5000 == 0, delay
     assert len(df) < len(long_reference) and meta["stopped_at_s"] == df["time"].iloc[-1]
     np.testing.assert_array_equal(df["b.T_e"].to_numpy(), long_reference["b.T_e"].to_numpy()[:len(df)])
     # the next run removes the FMU folder the killed process left behind
+    r = subprocess.run([sys.executable, "-m", "cemg", "recover", str(part)], capture_output=True, text=True,
+                       timeout=60)                         # once only: the .part is gone
+    assert r.returncode == 2 and r.stderr.startswith("error: not the temporary file of a killed run"), r.stderr
     assert len(list((tmp_path / "tmp").iterdir())) == 1
     run_scenario(scenario(tmp_path, duration=0.001, name="next.toml"), write=False, progress=False)
     assert leftovers(tmp_path, tmp_path) == []
