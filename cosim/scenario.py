@@ -83,11 +83,18 @@ class Scenario:
 
     @property
     def n_settle(self) -> int:
-        return whole_steps(self.settle_time_s, self.step_s)
+        return self._steps("settle_time_s")
 
     @property
     def n_log(self) -> int:
-        return whole_steps(self.duration_s, self.step_s)
+        return self._steps("duration_s")
+
+    def _steps(self, name: str) -> int:
+        n = whole_steps(getattr(self, name), self.step_s)
+        if n is None:  # (parse_scenario checks it; this is for a Scenario changed after parsing)
+            raise self.err(f"simulation.{name}", f"= {getattr(self, name)!r} s is not a whole number of steps of "
+                                                 f"step_s = {self.step_s!r} s")
+        return n
 
     def err(self, key: str, what: str) -> ScenarioError:
         return ScenarioError(f"{self.source}: [{key}] {what}")
