@@ -105,6 +105,7 @@ class FMUUnit:
 
         def logger(env, instance, status, category, message):
             text = (message or b"").decode("utf-8", "replace").replace("%%", "%").replace("##", "#")  # FMI 2.0.4 2.1.5 escapes
+            text = " ".join(text.split())  # errors quote the messages on one line
             self.messages.append(f"[{FMI_STATUS.get(status, status)}] {text}")
 
         self._callbacks = fmi2CallbackFunctions()
