@@ -311,11 +311,16 @@ def recover_results(part: str | Path, output: str | Path | None = None) -> Path:
     if sidecar is None or not part.is_file() or not sidecar.is_file():
         raise ResultsFileError(f"not the temporary file of a killed run (needs {part.name} ending in "
                                f"{PART_SUFFIX} and its {SIDECAR_SUFFIX} beside it): {part}")
-    info = json.loads(sidecar.read_text())
-    out = Path(output) if output is not None else part.with_name(info["final_path"])
+    try:
+        info = json.loads(sidecar.read_text())
+        names, per_group, final = list(info["columns"]), int(info["rows_per_group"]), info["final_path"]
+        if not isinstance(info["metadata"], dict) or per_group < 1:
+            raise ValueError("metadata or rows_per_group out of range")
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise ResultsFileError(f"recover_results: {sidecar} is not the record of a results writer ({exc})") from None
+    out = Path(output) if output is not None else part.with_name(final)
     if out.exists():
         raise ResultsFileError(f"recover_results: {out} exists; give another output path")
-    names, per_group = info["columns"], int(info["rows_per_group"])
     data = part.read_bytes()
     blocks, pos = [], 4
     while True:

@@ -20,7 +20,7 @@ import pytest
 from cemg.cosim import cosim_master
 from cemg.cosim.cosim_master import CosimError, run_scenario
 from cemg.cosim.observers import MemoryObserver, Observer, ParquetObserver
-from cemg.cosim.results import ResultsFileError, ResultsWriteError, read_results, recover_results, write_results
+from cemg.cosim.results import ResultsFileError, ResultsWriter, read_results, recover_results, write_results
 from cemg.cosim.scenario import ScenarioError, parse_scenario
 
 SCENARIO = """
@@ -182,6 +182,38 @@ def test_sigkill_mid_run_leaves_row_groups_that_recover(tmp_path, long_reference
     assert len(list((tmp_path / "tmp").iterdir())) == 1
     run_scenario(scenario(tmp_path, duration=0.001, name="next.toml"), write=False, progress=False)
     assert leftovers(tmp_path, tmp_path) == []
+
+
+def test_recovery_keeps_exactly_the_whole_row_groups_before_any_cut(tmp_path):
+    """Wherever a killed writer's file ends, recovery gives every row group that is wholly on disk and
+    nothing else; a record that is not the writer's is a clear error."""
+    rng = np.random.default_rng(1)
+    w = ResultsWriter(tmp_path / "w" / "r.parquet", ["x", "y"], {"seed": 1}, 1000)
+    ends, blocks = [], []
+    for k in range(4):
+        t = (np.arange(1000) + 1000 * k) * 1e-5
+        x, y = rng.standard_normal(1000), np.sin(t)
+        w.write(t, [x, y])
+        ends.append(w.part.stat().st_size)
+        blocks.append(np.column_stack([t, x, y]))
+    data, record = w.part.read_bytes(), w.sidecar.read_bytes()
+    whole = np.concatenate(blocks)
+    for cut in sorted(rng.integers(4, ends[-1] + 1, 12).tolist()) + ends:
+        d = tmp_path / f"cut{cut}"
+        d.mkdir()
+        (d / w.part.name).write_bytes(data[:cut])
+        (d / w.sidecar.name).write_bytes(record)
+        df, meta = read_results(recover_results(d / w.part.name))
+        n_groups = sum(e <= cut for e in ends)
+        assert len(df) == meta["rows"] == 1000 * n_groups and meta["seed"] == 1, cut
+        np.testing.assert_array_equal(df[["time", "x", "y"]].to_numpy(), whole[:len(df)])
+    w.abort()
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "r.parquet.1-ab.part").write_bytes(data)
+    (bad / "r.parquet.1-ab.part.json").write_text("{not json")
+    with pytest.raises(ResultsFileError, match="is not the record of a results writer"):
+        recover_results(bad / "r.parquet.1-ab.part")
 
 
 # ------------------------------------------------------------------------------ full disk, output paths
