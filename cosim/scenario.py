@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -123,11 +124,18 @@ class Scenario:
 
     @property
     def n_settle(self) -> int:
-        return round(self.settle_time_s / self.step_s)
+        return self._steps("settle_time_s")
 
     @property
     def n_log(self) -> int:
-        return round(self.duration_s / self.step_s)
+        return self._steps("duration_s")
+
+    def _steps(self, name: str) -> int:
+        n = whole_steps(getattr(self, name), self.step_s)
+        if n is None:  # (parse_scenario checks it; this is for a Scenario changed after parsing)
+            raise self.err(f"simulation.{name}", f"= {getattr(self, name)!r} s is not a whole number of steps of "
+                                                 f"step_s = {self.step_s!r} s")
+        return n
 
     def err(self, key: str, what: str) -> ScenarioError:
         return ScenarioError(f"{self.source}: [{key}] {what}")
@@ -217,9 +225,9 @@ def parse_scenario(text: str, source: str = "<string>", base_dir: str | Path = "
         value = getattr(sc, name)
         if value < 0 or (name == "duration_s" and value == 0):
             raise sc.err(f"simulation.{name}", f"must be {'> 0' if name == 'duration_s' else '>= 0'} s, got {value!r}")
-        n = value / sc.step_s
-        if abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise sc.err(f"simulation.{name}", f"= {value} s is not a whole number of steps of step_s = {sc.step_s} s")
+        if whole_steps(value, sc.step_s) is None:
+            raise sc.err(f"simulation.{name}", f"= {value!r} s is not a whole number of steps of step_s = "
+                                               f"{sc.step_s!r} s (to {STEP_COUNT_TOLERANCE:g} steps)")
     algorithm = sim.get("algorithm", "gauss-seidel")
     if algorithm not in ALGORITHMS:
         raise sc.err("simulation.algorithm", f"= {algorithm!r}; allowed: {list(ALGORITHMS)}")
@@ -381,6 +389,54 @@ def connection_conversion(sc: Scenario, descriptions: dict, target: str, source:
         conversion = dataclasses.replace(conversion, warning=f"{source}: the scenario's unit [{s_unit}] replaces "
                                                              f"the FMU's declared [{declared}]")
     return conversion
+
+
+STEP_COUNT_TOLERANCE = 1e-9  # steps, absolute
+
+
+def whole_steps(time_s: float, step_s: float) -> int | None:
+    """``time_s / step_s`` as an integer when it is one to ``STEP_COUNT_TOLERANCE`` steps, else None.
+
+    The quotient is taken of the decimal numbers the scenario wrote (the shortest repr of each double,
+    which reads back as the same double), exactly: ``4.0 / 1e-5`` is then exactly 400000 steps, while the
+    binary quotient is 399999.99999999994 and the exact quotient of the two doubles is off by 1.6e-9 steps
+    at 2e7 steps (1e-5 is not a binary fraction), so an absolute tolerance would reject good scenarios.
+    """
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 60
+        n = Decimal(repr(float(time_s))) / Decimal(repr(float(step_s)))
+        k = n.to_integral_value()
+        return int(k) if abs(n - k) <= Decimal(repr(STEP_COUNT_TOLERANCE)) else None
+
+
+def resolve_file_parameters(sc: Scenario, descriptions: dict) -> None:
+    """Relative file paths in String parameters and inputs are resolved from the scenario's folder, as the
+    ``fmu`` paths are (otherwise an FMU opens them from the working directory of whoever runs it).
+
+    FMI 2.0 has no file type, so this is the convention of the project's FMUs: a String value is a list of
+    candidates separated by ``;``; each relative candidate that names something in the scenario's folder
+    becomes its absolute path (others stay, e.g. a file name the FMU looks up in its own ``resources/``).
+    A candidate that exists but is not a regular file (a folder, a FIFO, a device) is an error: an FMU
+    opening a FIFO would wait for a writer forever."""
+    for alias, spec in sc.fmus.items():
+        md = descriptions[alias]
+        strings = {v.name for v in md.modelVariables if v.type == "String"}
+        for sub in ("parameters", "inputs"):
+            values = getattr(spec, sub)
+            for name in [n for n in values if n in strings and isinstance(values[n], str)]:
+                out = []
+                for cand in values[name].split(";"):
+                    c = cand.strip()
+                    path = Path(c) if Path(c).is_absolute() else sc.base_dir / c
+                    if c and os.path.lexists(path):
+                        if not path.is_file():
+                            raise sc.err(f"fmus.{alias}.{sub}", f"{name} = {values[name]!r}: {path} is not a "
+                                                                f"regular file")
+                        c = str(path.resolve())
+                    out.append(c)
+                values[name] = ";".join(out)
 
 
 def check_value(sc: Scenario, key: str, name: str, v, value) -> None:

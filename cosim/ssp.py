@@ -418,7 +418,7 @@ def _binding_values(where: str, workdir: Path, binding, alias: str) -> dict:
 
 
 def run_ssp(path: str | Path, output: str | Path | None = None, progress: bool = True, write: bool = True,
-            loop: str | None = None):
+            loop: str | None = None, observers: list | None = None):
     """Run an SSP archive like a scenario (``cemg simulate system.ssp``); returns the DataFrame."""
     import tempfile
 
@@ -426,6 +426,7 @@ def run_ssp(path: str | Path, output: str | Path | None = None, progress: bool =
 
     workdir = Path(tempfile.mkdtemp(prefix="cemg_ssp_"))
     try:
-        return run_scenario(load_ssp(path, workdir), output=output, progress=progress, write=write, loop=loop)
+        return run_scenario(load_ssp(path, workdir), output=output, progress=progress, write=write, loop=loop,
+                            observers=observers)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
