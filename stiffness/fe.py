@@ -3,9 +3,9 @@ analytical model and for the tooth-coupling coefficient (improvement 3).
 
 Model: the gear (all teeth, or a sector of ``n_side`` teeth each side of tooth 0 with fixed cut lines)
 is held at its bore r_int (u = 0), in plane stress with thickness = face width, quadratic triangles (P2).
-The mesh is made here without a mesher: boundary nodes placed along the exact rack-generated outline with a
-size function, interior nodes from a graded quadtree, scipy's Delaunay triangulation, and a check that every
-boundary (and crack) segment is a mesh edge. A root crack is a slit: its nodes are duplicated on one side.
+The mesh: boundary nodes placed along the exact rack-generated outline by a size function, then Shewchuk's
+Triangle (the ``triangle`` package: constrained quality Delaunay, minimum angle 30 deg, no Steiner points on the
+boundary) with the crack as a constrained segment, refined until no triangle is larger than the size field. A root crack is a slit: its nodes are duplicated on one side.
 Its faces are in frictionless unilateral contact (penalty on the closing normal gap of the paired face nodes and
 P2 edge midpoints, active-set iteration, ``GearFE.solve_contact``): a crack that starts at the base circle lies
 under the lower part of the active flank, and the contact load there presses it shut; a free slit would let
@@ -24,8 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.path import Path as MplPath
-from scipy.spatial import Delaunay, cKDTree
+from scipy.spatial import cKDTree
 
 from .geometry import Gear, GearPair
 
@@ -90,185 +89,142 @@ def tooth_outline_dense(gear: Gear, n_fil=400, n_inv=600, n_tip=40):
     return np.column_stack([xs, ys])
 
 
-def build_gear_mesh(gear: Gear, n_side: int | None, size: SizeField, crack_segment=None,
-                    max_conform_iter: int = 8) -> GearMesh:
-    """Mesh of the gear: teeth -n_side..n_side (None: the whole gear). ``crack_segment`` = ((xm, ym), (xt, yt))
-    in the global frame: crack mouth on the boundary, crack tip inside."""
+def _boundary_loops(gear: Gear, n_side: int | None, size: SizeField, crack_segment=None):
+    """boundary nodes along the exact outline (spaced by ``size``): the list of closed loops (outer first, then
+    the bore for the whole gear) and the index of the crack mouth in the outer loop (None without a crack)."""
     Z = gear.Z
     tau = 2.0 * math.pi / Z
     full = n_side is None or 2 * n_side + 1 >= Z
     teeth = list(range(Z)) if full else list(range(-n_side, n_side + 1))
     one = tooth_outline_dense(gear)
-    pieces = []
-    for j in teeth:
-        x, y = _rot(one[:, 0], one[:, 1], j * tau)
-        pieces.append(np.column_stack([x, y]))
+    pieces = [np.column_stack(_rot(one[:, 0], one[:, 1], j * tau)) for j in teeth]
     outline = np.concatenate([pc if i == 0 else pc[1:] for i, pc in enumerate(pieces)])
     if full:
         outline = outline[:-1]          # closed loop: last point == first
-    # insert the crack mouth exactly
     mouth_idx = None
-    if crack_segment is not None:
+    if crack_segment is not None:       # insert the crack mouth exactly
         m = np.asarray(crack_segment[0])
         d = np.hypot(*(outline - m).T)
         i = int(np.argmin(d))
-        # insert between i and its neighbour on the side where m projects
         outline = np.insert(outline, i + 1, m, axis=0) if d[i] > 1e-15 else outline
         mouth_idx = i + 1 if d[i] > 1e-15 else i
-    # boundary nodes: resample the outline in chunks split at the mouth
-    loops = []
     if full:
-        if mouth_idx is not None:
-            ring = np.concatenate([outline[mouth_idx:], outline[:mouth_idx + 1]])
-        else:
-            ring = np.concatenate([outline, outline[:1]])
-        outer = _resample(ring, size)[:-1]
-        nb = 72 * 4
-        ang = np.linspace(0, 2 * math.pi, nb, endpoint=False)
-        bore_dense = np.column_stack([gear.r_int * np.cos(ang), gear.r_int * np.sin(ang)])
-        bore_dense = np.concatenate([bore_dense, bore_dense[:1]])
-        bore = _resample(bore_dense, size)[:-1]
+        ring = outline if mouth_idx is None else np.concatenate([outline[mouth_idx:], outline[:mouth_idx]])
+        outer = _resample(np.concatenate([ring, ring[:1]]), size)[:-1]
+        ang = np.linspace(0, 2 * math.pi, 72 * 4 + 1)
+        bore = _resample(np.column_stack([gear.r_int * np.cos(ang), gear.r_int * np.sin(ang)]), size)[:-1]
         bore *= gear.r_int / np.hypot(bore[:, 0], bore[:, 1])[:, None]   # exactly on the bore circle
-        boundary = [outer, bore]
-        polygon_outer = outer
+        return [outer, bore], (0 if mouth_idx is not None else None)
+    if mouth_idx is not None:
+        a = _resample(outline[:mouth_idx + 1], size)
+        b = _resample(outline[mouth_idx:], size)
+        outer, mouth = np.concatenate([a, b[1:]]), len(a) - 1
     else:
-        if mouth_idx is not None:
-            a = _resample(outline[:mouth_idx + 1], size)
-            b = _resample(outline[mouth_idx:], size)
-            outer = np.concatenate([a, b[1:]])
-        else:
-            outer = _resample(outline, size)
-        phi_r = n_side * tau + math.pi / Z
-        rr = np.linspace(gear.r_f, gear.r_int, 200)
-        right = np.column_stack([rr * math.sin(phi_r), rr * math.cos(phi_r)])
-        right[0] = outer[-1]
-        angs = np.linspace(phi_r, -phi_r, 400)
-        arc = np.column_stack([gear.r_int * np.sin(angs), gear.r_int * np.cos(angs)])
-        left = np.column_stack([rr[::-1] * math.sin(-phi_r), rr[::-1] * math.cos(-phi_r)])
-        left[-1] = outer[0]
-        r_nodes = _resample(right, size)
-        a_nodes = _resample(arc, size)
-        a_nodes *= gear.r_int / np.hypot(a_nodes[:, 0], a_nodes[:, 1])[:, None]
-        l_nodes = _resample(left, size)
-        loop = np.concatenate([outer, r_nodes[1:], a_nodes[1:], l_nodes[1:-1]])
-        boundary = [loop]
-        polygon_outer = loop
-    bpts = np.concatenate(boundary)
-    # boundary segments (pairs of node indices)
-    segs = []
-    off = 0
-    for bl in boundary:
-        n = len(bl)
-        idx = np.arange(n) + off
+        outer, mouth = _resample(outline, size), None
+    phi_r = n_side * tau + math.pi / Z
+    rr = np.linspace(gear.r_f, gear.r_int, 200)
+    right = np.column_stack([rr * math.sin(phi_r), rr * math.cos(phi_r)])
+    right[0] = outer[-1]
+    angs = np.linspace(phi_r, -phi_r, 400)
+    arc = np.column_stack([gear.r_int * np.sin(angs), gear.r_int * np.cos(angs)])
+    left = np.column_stack([rr[::-1] * math.sin(-phi_r), rr[::-1] * math.cos(-phi_r)])
+    left[-1] = outer[0]
+    a_nodes = _resample(arc, size)
+    a_nodes *= gear.r_int / np.hypot(a_nodes[:, 0], a_nodes[:, 1])[:, None]
+    loop = np.concatenate([outer, _resample(right, size)[1:], a_nodes[1:], _resample(left, size)[1:-1]])
+    return [loop], mouth
+
+
+#: triangle (Shewchuk's Triangle) switches: PSLG, minimum angle 30 deg, area bound, no Steiner points on the
+#: boundary (it stays on the exact outline and the bore), quiet
+TRIANGLE_SWITCHES = "pq30aYQ"
+#: largest triangle area / area of the equilateral triangle of the local size h before it is refined
+AREA_SLACK = 1.5
+CRACK_MARKER = 2
+
+
+def build_gear_mesh(gear: Gear, n_side: int | None, size: SizeField, crack_segment=None,
+                    max_refine: int = 12) -> GearMesh:
+    """Mesh of the gear: teeth -n_side..n_side (None: the whole gear), made by ``triangle`` (constrained,
+    quality Delaunay) on the boundary nodes of the exact outline; the crack ``crack_segment`` = ((xm, ym),
+    (xt, yt)) in the global frame (mouth on the boundary, tip inside) is a constrained segment. Triangles
+    larger than the local size (equilateral of side ``size(centroid)``) are refined until none is, or until only
+    triangles that the fixed boundary nodes hold remain (at most ``max_refine`` passes)."""
+    import triangle
+
+    full = n_side is None or 2 * n_side + 1 >= gear.Z
+    loops, mouth = _boundary_loops(gear, n_side, size, crack_segment)
+    verts = [np.concatenate(loops)]
+    segs, marks, off = [], [], 0
+    for lp in loops:
+        idx = np.arange(len(lp)) + off
         segs.append(np.column_stack([idx, np.roll(idx, -1)]))
-        off += n
-    segs = np.concatenate(segs)
-    # crack nodes
-    crack_nodes = np.zeros((0, 2))
+        marks.append(np.ones(len(lp), dtype=int))
+        off += len(lp)
     if crack_segment is not None:
         m, tip = np.asarray(crack_segment[0]), np.asarray(crack_segment[1])
-        dense = np.linspace(m, tip, 400)
-        cn = _resample(dense, size)
-        crack_nodes = cn[1:]                       # mouth already on the boundary
-    fixed_pts = np.concatenate([bpts, crack_nodes])
-    n_b = len(bpts)
-    mouth_node = None
-    if crack_segment is not None:
-        mouth_node = int(np.argmin(np.hypot(*(bpts - np.asarray(crack_segment[0])).T)))
-        cidx = np.concatenate([[mouth_node], n_b + np.arange(len(crack_nodes))])
-        crack_segs = np.column_stack([cidx[:-1], cidx[1:]])
-    else:
-        cidx = np.zeros(0, dtype=int)
-        crack_segs = np.zeros((0, 2), dtype=int)
-    # interior points: graded quadtree
-    path = MplPath(polygon_outer)
-    lo = fixed_pts.min(axis=0)
-    hi = fixed_pts.max(axis=0)
-    L0 = float(max(hi - lo))
-    centres = np.array([lo + 0.5 * L0])
-    sizes = np.array([L0])
-    pts_int = []
-    ftree = cKDTree(fixed_pts)
-    for _ in range(40):
-        split = sizes > size(centres)
-        if np.any(~split):
-            pts_int.append(centres[~split])
-        if not np.any(split):
-            break
-        c, s = centres[split], sizes[split]
-        q = 0.25 * s[:, None]
-        offs = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]])
-        centres = (c[:, None, :] + offs[None, :, :] * q[:, None, :]).reshape(-1, 2)
-        sizes = np.repeat(0.5 * s, 4)
-        keep = path.contains_points(centres) | (ftree.query(centres)[0] < sizes)
-        centres, sizes = centres[keep], sizes[keep]
-    P = np.concatenate(pts_int) if pts_int else np.zeros((0, 2))
-    inside = path.contains_points(P)
+        inner = _resample(np.linspace(m, tip, 400), size)[1:]           # the mouth is a boundary node
+        cidx = np.concatenate([[mouth], off + np.arange(len(inner))])
+        verts.append(inner)
+        segs.append(np.column_stack([cidx[:-1], cidx[1:]]))
+        marks.append(np.full(len(cidx) - 1, CRACK_MARKER))
+    pslg = {"vertices": np.concatenate(verts), "segments": np.concatenate(segs),
+            "segment_markers": np.concatenate(marks)[:, None]}
     if full:
-        inside &= np.hypot(P[:, 0], P[:, 1]) > gear.r_int
-    P = P[inside]
-    dist, _ = cKDTree(fixed_pts).query(P)
-    P = P[dist > 0.8 * size(P)]
-    # small jitter-free Laplacian smoothing is skipped: the quadtree centres are already well spaced
-    allp = np.concatenate([fixed_pts, P])
-    n_fixed = len(fixed_pts)
-    for it in range(max_conform_iter):
-        tri = Delaunay(allp)
-        t = tri.simplices
-        cen = allp[t].mean(axis=1)
-        ins = path.contains_points(cen)
-        if full:
-            ins &= np.hypot(cen[:, 0], cen[:, 1]) > gear.r_int
-        t = t[ins]
-        edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
-        eset = set(map(tuple, edges))
-        need = np.concatenate([segs, crack_segs]) if len(crack_segs) else segs
-        missing = [tuple(sorted(e)) for e in need if tuple(sorted(e)) not in eset]
-        if not missing:
-            break
-        # remove interior points near the missing segments and retry
-        mids = np.array([0.5 * (allp[a] + allp[b]) for a, b in missing])
-        lens = np.array([np.hypot(*(allp[a] - allp[b])) for a, b in missing])
-        interior = allp[n_fixed:]
-        d, j = cKDTree(mids).query(interior)
-        keep = d > 0.75 * lens[j]
-        allp = np.concatenate([allp[:n_fixed], interior[keep]])
+        pslg["holes"] = np.zeros((1, 2))
+    h_max = size.h_max
+    tri = triangle.triangulate(pslg, TRIANGLE_SWITCHES + f"{AREA_SLACK * math.sqrt(3) / 4 * h_max ** 2:.6e}")
+    n_big = None
+    for _ in range(max_refine):
+        p, t = tri["vertices"], tri["triangles"]
+        a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+        area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+        target = AREA_SLACK * math.sqrt(3) / 4 * size((a + b + c) / 3.0) ** 2
+        big = area > target
+        if not np.any(big) or (n_big is not None and np.count_nonzero(big) >= n_big):
+            break               # done, or only triangles that boundary segments hold (no Steiner points there)
+        n_big = np.count_nonzero(big)
+        tri = triangle.triangulate({"vertices": p, "triangles": t, "segments": tri["segments"],
+                                    "segment_markers": tri["segment_markers"],
+                                    "triangle_max_area": np.where(area > target, target, -1.0)},
+                                   "r" + TRIANGLE_SWITCHES)
     else:
-        raise RuntimeError(f"FE mesh: {len(missing)} boundary segments are not mesh edges")
-    # orient counter-clockwise
+        raise RuntimeError(f"FE mesh: triangles still larger than the size field after {max_refine} refinements")
+    allp, t = tri["vertices"].copy(), tri["triangles"].copy()
+    # counter-clockwise triangles (triangle writes them so; checked, not assumed)
     a, b, c = allp[t[:, 0]], allp[t[:, 1]], allp[t[:, 2]]
     area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     t = np.where((area2 < 0)[:, None], t[:, [0, 2, 1]], t)
-    t = t[np.abs(area2) > 1e-30 * L0 * L0]
-    # split the crack: duplicate crack nodes (not the tip) for the triangles on one side
     chain = chain_dup = nrm = None
-    if len(cidx):
+    if crack_segment is not None:
         m, tip = np.asarray(crack_segment[0]), np.asarray(crack_segment[1])
+        on = tri["segments"][tri["segment_markers"].ravel() == CRACK_MARKER]
+        nodes = np.unique(on)
+        cidx = nodes[np.argsort(np.hypot(*(allp[nodes] - m).T))]       # mouth -> tip (Steiner points included)
         d = (tip - m) / np.hypot(*(tip - m))
         nrm = np.array([-d[1], d[0]])
+        # split the crack: duplicate its nodes (not the tip) for the triangles on the '+' side
         dup_nodes = cidx[:-1]
         new_index = {int(k): len(allp) + i for i, k in enumerate(dup_nodes)}
         allp = np.concatenate([allp, allp[dup_nodes]])
-        cen = np.zeros((len(t), 2))
-        cen[:] = (allp[t[:, 0]] + allp[t[:, 1]] + allp[t[:, 2]]) / 3.0
+        cen = allp[t].mean(axis=1)
         side = (cen - m) @ nrm > 0
         tt = t.copy()
         for k, knew in new_index.items():
-            hit = (t == k) & side[:, None]
-            tt[hit] = knew
+            tt[(t == k) & side[:, None]] = knew
         t = tt
         chain = np.asarray(cidx, dtype=int)
         chain_dup = np.array([new_index.get(int(k), int(k)) for k in cidx], dtype=int)
+    r = np.hypot(allp[:, 0], allp[:, 1])
+    on_bore = np.abs(r - gear.r_int) < 1e-9 * gear.r_int
     if full:
-        fixed = np.nonzero(np.abs(np.hypot(allp[:, 0], allp[:, 1]) - gear.r_int) < 1e-9 * gear.r_int)[0]
+        fixed = np.nonzero(on_bore)[0]
     else:
-        phi_r = n_side * tau + math.pi / Z
-        r = np.hypot(allp[:, 0], allp[:, 1])
+        phi_r = n_side * 2.0 * math.pi / gear.Z + math.pi / gear.Z
         ang = np.arctan2(allp[:, 0], allp[:, 1])
-        on_bore = np.abs(r - gear.r_int) < 1e-9 * gear.r_int
         on_cut = (np.abs(np.abs(ang) - phi_r) < 1e-9) & (r < gear.r_f + 1e-9)
         fixed = np.nonzero(on_bore | on_cut)[0]
-    return GearMesh(allp, t, fixed, boundary, chain, chain_dup, nrm)
+    return GearMesh(allp, t, fixed, loops, chain, chain_dup, nrm)
 
 
 # ------------------------------------------------------------------------------------------------------

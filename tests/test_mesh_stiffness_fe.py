@@ -74,3 +74,51 @@ def test_fe_coupling_coefficients_reproduce_fe():
     pred = cm.c_plus(fr[:, None, :], fr[None, :, :])
     assert np.max(np.abs(pred / C - 1)) < 0.05
     assert np.all(C > 0)           # a load on the neighbour deflects the tooth the same way
+
+
+def _min_angle_deg(p, t):
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    ang = []
+    for u, v, w in ((a, b, c), (b, c, a), (c, a, b)):
+        e1, e2 = v - u, w - u
+        cos = np.sum(e1 * e2, axis=1) / (np.hypot(*e1.T) * np.hypot(*e2.T))
+        ang.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+    return np.min(ang)
+
+
+def test_fe_mesh_is_a_valid_quality_mesh_with_a_split_crack():
+    """triangle's mesh: no triangle flatter than ~30 deg except where the outline forces it, every triangle
+    counter-clockwise, the crack faces are distinct nodes except at the tip, the whole bore held."""
+    g = PAIR.pinion
+    tm = ToothModel(g, crack=Crack(60.0))
+    crack = fe.crack_segment_global(g, tm)
+    pt, _ = fe.contact_on_tooth(g, float(PAIR.contact_radius_pinion(-0.0075)))
+    size = fe.default_size(g, [pt], 1e-5, 1.0, crack)
+    gm = fe.build_gear_mesh(g, None, size, crack)
+    p, t = gm.p, gm.t
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    assert np.all(area2 > 0)
+    assert _min_angle_deg(p, t) > 20.0
+    assert gm.crack_chain[-1] == gm.crack_chain_dup[-1]
+    assert np.all(gm.crack_chain[:-1] != gm.crack_chain_dup[:-1])
+    np.testing.assert_allclose(p[gm.crack_chain], p[gm.crack_chain_dup], atol=0)
+    r = np.hypot(*p[gm.fixed_nodes].T)
+    np.testing.assert_allclose(r, g.r_int, rtol=1e-9)
+    ang = np.sort(np.arctan2(*p[gm.fixed_nodes].T))
+    gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi]) * g.r_int
+    assert gaps.max() < 1.5 * size.h_max             # the bore is held all round
+
+
+@pytest.mark.parametrize("s, level", [(-0.0075, 60.0), (0.0, 0.0), (0.0068, 60.0)])
+def test_fe_tooth_compliance_is_mesh_converged_to_1_percent(s, level):
+    """halving the element size everywhere (refine 0.7 -> 1.4) changes the tooth compliance by less than 1 %,
+    healthy and with the 60 % crack with its load next to the crack mouth (s = -7.5 mm) or at the tip; the
+    change shrinks with refinement (0.7 -> 1.0 -> 1.4), so 1.0 (the crack calibration's setting) is within 1 %."""
+    g = PAIR.pinion
+    tm = ToothModel(g, crack=Crack(level)) if level else None
+    sa = np.array([s])
+    b = fe.hertz_half_width(PAIR, sa, F)
+    c = [fe.fe_tooth_compliance(g, PAIR.contact_radius_pinion(sa), b, tm, None, refine=r)[0] for r in (0.7, 1.0, 1.4)]
+    assert abs(c[1] / c[2] - 1) < 0.01 and abs(c[0] / c[2] - 1) < 0.01
+    assert abs(c[1] - c[2]) < abs(c[0] - c[2])
