@@ -3,6 +3,7 @@
     cemg stiffness --reference            # the 8 reference tables into the package (fmu/GearPair/resources/)
     cemg stiffness --levels 0 35 --gear-torque 4.0 --out /tmp/tables --figure /tmp/tvms.png
     cemg stiffness --coupling             # recompute the FE coupling coefficients
+    cemg stiffness --fe-calibration       # recompute the FE-calibrated healthy-pair and cracked-tooth corrections
 """
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reference", action="store_true", help="write the reference tables (25 lb and 50 lb)")
     ap.add_argument("--coupling", action="store_true", help="recompute the FE tooth-coupling coefficients")
+    ap.add_argument("--fe-calibration", action="store_true",
+                    help="recompute the FE-calibrated corrections (healthy pair, cracked tooth; a few minutes)")
     ap.add_argument("--levels", type=float, nargs="+", default=list(REFERENCE_LEVELS), help="crack levels, %%")
     ap.add_argument("--points", type=int, default=None,
                     help="points per revolution (default 200 Z_p = 3800: a multiple of Z_p)")
@@ -41,17 +44,22 @@ def main(argv=None) -> int:
         from .coupling import write_resource
         pair = GearPair()
         print(write_resource([pair.pinion, pair.gear]))
+    if a.fe_calibration:
+        from .fe_calibration import write_resource as write_calibration
+        for p in write_calibration(progress=lambda m: print(m, file=sys.stderr)):
+            print(p)
     if a.reference:
         for p in write_reference_tables(a.out or RESOURCE_DIR, *([a.points] if a.points else [])):
             print(p)
-    if not a.reference and not a.coupling or a.figure:
+    only_fe = a.coupling or a.fe_calibration
+    if not a.reference and not only_fe or a.figure:
         opts = StiffnessOptions(root_segment=not a.no_root_segment, real_profile=not a.no_real_profile,
                                 coupling=not a.no_coupling_term, fillet_foundation=not a.no_fillet_foundation,
                                 hertz=a.hertz)
         gt = LOAD_PRESETS_NM[a.preset] if a.preset else a.gear_torque
         kw = dict(options=opts, n_points=a.points, mesh_force=a.mesh_force, gear_torque=gt,
                   pinion_torque=a.pinion_torque)
-        if not a.reference and not a.coupling:
+        if not a.reference and not only_fe:
             for p in write_stiffness_tables(a.out or ".", a.levels, a.tag, **kw):
                 print(p)
         if a.figure:

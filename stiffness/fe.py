@@ -5,8 +5,8 @@ Model: the gear (all teeth, or a sector of ``n_side`` teeth each side of tooth 0
 is held at its bore r_int (u = 0), in plane stress with thickness = face width, quadratic triangles (P2).
 The mesh: boundary nodes placed along the exact rack-generated outline by a size function, then Shewchuk's
 Triangle (the ``triangle`` package: constrained quality Delaunay, minimum angle 30 deg, no Steiner points on the
-boundary) with the crack as a constrained segment, refined until no triangle is larger than the size field. A root crack is a slit: its nodes are duplicated on one side.
-Its faces are in frictionless unilateral contact (penalty on the closing normal gap of the paired face nodes and
+boundary) with the crack as a constrained segment, refined until no triangle is larger than the size field.
+A root crack is a slit: its nodes are duplicated on one side. Its faces are in frictionless unilateral contact (penalty on the closing normal gap of the paired face nodes and
 P2 edge midpoints, active-set iteration, ``GearFE.solve_contact``): a crack that starts at the base circle lies
 under the lower part of the active flank, and the contact load there presses it shut; a free slit would let
 the faces pass through each other there (``crack_contact=False``, for comparison only).
@@ -439,3 +439,41 @@ def fe_pair_stiffness(pair: GearPair, s, F, crack_model=None, n_side: int | None
     E = 2 * pair.pinion.E * pair.gear.E / (pair.pinion.E + pair.gear.E)
     c_approach = 1.0 / (math.pi * E * pair.pinion.face_width)
     return 1.0 / (cp + cg + c_approach), {"pinion": cp, "gear": cg, "approach": c_approach, "b": b}
+
+
+def fe_flexibility_two_teeth(gear: Gear, r_0: float, r_1: float, b_0: float, b_1: float, refine: float = 1.0):
+    """2 x 2 work-conjugate flexibility (m/N) of the gear with Hertz pressures on the +x flanks of tooth 0 (at
+    radius r_0, half width b_0) and of its '+' neighbour, tooth 1 (r_1, b_1): C[i, j] = displacement of load
+    patch i along its load per unit load on patch j (both teeth loaded on one mesh; symmetric by Maxwell-Betti)."""
+    pts = [contact_on_tooth(gear, float(r_0), 0), contact_on_tooth(gear, float(r_1), 1)]
+    size = default_size(gear, [p for p, _ in pts], min(b_0, b_1) / 3.0, refine, None, tooth_js=(0, 1))
+    model = GearFE(gear, build_gear_mesh(gear, None, size))
+    f = np.column_stack([model.hertz_load(p, d, bb) for (p, d), bb in zip(pts, (b_0, b_1))])
+    return f.T @ model.solve(f)
+
+
+def fe_double_contact_stiffness(pair: GearPair, s_lead, F: float, refine: float = 1.0):
+    """FE mesh stiffness (N/m) of the pair in double contact, the leading pair at contact positions s_lead (m)
+    and the trailing one a base pitch behind, both loaded at once: pinion and gear each a whole gear held at
+    its bore with both flank loads on one mesh (``fe_flexibility_two_teeth``), the b^2/(8R) approach term of
+    each contact (module docstring), and the common transmission error: k = 1^T C^-1 1 with C the pair
+    flexibility [lead, trail]. The pinion drives: its leading tooth is the '+' neighbour of the trailing one,
+    on the gear the trailing tooth is the '+' neighbour of the leading one. Returns (k, C)."""
+    s_lead = np.atleast_1d(np.asarray(s_lead, float))
+    E = 2 * pair.pinion.E * pair.gear.E / (pair.pinion.E + pair.gear.E)
+    c_approach = 1.0 / (math.pi * E * pair.pinion.face_width)
+    k, Cs = np.empty(s_lead.shape), []
+    for i, sl in enumerate(s_lead):
+        st = sl - pair.base_pitch
+        if not (pair.s_start <= st and sl <= pair.s_end):
+            raise ValueError(f"s_lead = {sl!r} m: not in double contact (the trailing pair at {st!r} m must be on "
+                             f"the path [{pair.s_start:.6g}, {pair.s_end:.6g}] m)")
+        bl, bt = hertz_half_width(pair, np.array([sl, st]), 0.5 * F)
+        rp_l, rp_t = pair.contact_radius_pinion(np.array([sl, st]))
+        rg_l, rg_t = pair.contact_radius_gear(np.array([sl, st]))
+        Cp = fe_flexibility_two_teeth(pair.pinion, rp_t, rp_l, bt, bl, refine)[::-1, ::-1]   # -> [lead, trail]
+        Cg = fe_flexibility_two_teeth(pair.gear, rg_l, rg_t, bl, bt, refine)
+        C = Cp + Cg + c_approach * np.eye(2)
+        k[i] = np.sum(np.linalg.solve(C, np.ones(2)))
+        Cs.append(C)
+    return k, np.array(Cs)

@@ -252,15 +252,23 @@ class Gear:
     def critical_point_30(self) -> tuple[float, float]:
         """point of the fillet where the tangent makes 30 deg with the tooth centreline (ISO 6336-3 critical
         section of external gears; where tooth-root cracks start)."""
+        return self.fillet_tangent_point(30.0)
+
+    def fillet_tangent_point(self, angle_deg: float) -> tuple[float, float]:
+        """point of the fillet where its tangent makes ``angle_deg`` with the tooth centreline (the angle grows
+        from the involute junction down to 90 deg at the root circle; ISO 6336-3 takes 30 deg for the critical
+        section of external gears)."""
         def tangent_angle(g):
             d = 1e-7
             x1, y1 = self.fillet_xy(g - d)
             x2, y2 = self.fillet_xy(g + d)
             return math.atan2(abs(float(x2 - x1)), abs(float(y2 - y1)))   # angle to the y axis
         lo, hi = self.alpha + 1e-6, 0.5 * math.pi - 1e-6
-        target = math.radians(30.0)
-        if not (tangent_angle(lo) < target < tangent_angle(hi)):
-            raise ValueError(f"Z = {self.Z}: the fillet has no 30 deg tangent point")
+        target = math.radians(angle_deg)
+        if not (np.isfinite(angle_deg) and tangent_angle(lo) < target < tangent_angle(hi)):
+            raise ValueError(f"fillet tangent angle = {angle_deg:g} deg: allowed range for Z = {self.Z} is "
+                             f"({math.degrees(tangent_angle(lo)):.1f}, {math.degrees(tangent_angle(hi)):.1f}) deg "
+                             "(angle between the fillet tangent and the tooth centreline)")
         for _ in range(60):
             mid = 0.5 * (lo + hi)
             if tangent_angle(mid) < target:

@@ -1,4 +1,5 @@
-"""Hertzian contact stiffness of one tooth pair (secant stiffness F / delta, N/m).
+"""Hertzian contact stiffness of one tooth pair (secant stiffness F / delta, N/m; the tangent stiffness
+dF/d(delta) is the secant one over ``HERTZ_TANGENT_FACTOR``: 1/0.9 = +11 % for Palmgren's law).
 
 * ``'linear'``: k_h = pi E L / (4 (1 - nu^2)), load independent (Yang & Sun, J. Mech. Trans. Autom. Des. 107
   (1985) 306-311; Tian 2004; Chen & Shao 2011).
@@ -19,6 +20,8 @@ import math
 import numpy as np
 
 HERTZ_MODELS = ("nonlinear", "linear", "off")
+#: d(delta_h)/dF * k_h: the tangent compliance of the contact over its secant one (Palmgren: delta_h ~ F^0.9)
+HERTZ_TANGENT_FACTOR = {"nonlinear": 0.9, "linear": 1.0, "off": 1.0}
 
 
 def hertz_stiffness(model: str, E: float, nu: float, L: float, force=None):

@@ -35,8 +35,11 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .geometry import GearPair
-from .hertz import HERTZ_MODELS, hertz_stiffness
+from .hertz import HERTZ_MODELS, HERTZ_TANGENT_FACTOR, hertz_stiffness
 from .tooth import Crack, ToothModel
+
+CRACK_COMPLIANCE_MODELS = ("fe", "beam")
+TABLE_STIFFNESS = ("secant", "tangent")
 
 #: reference study loads: brake torque on the gear shaft, 25 and 50 lbf.in (docs/architecture.md, "GearPair")
 LBF_IN = 0.1129848290276167
@@ -53,8 +56,19 @@ class StiffnessOptions:
     hertz : improvement 4, 'nonlinear' (load dependent), 'linear' (Yang & Sun 1985) or 'off'
     fillet_foundation : Sainsot et al. (2004) gear-body term
     bending, shear, axial : the beam energy terms
-    crack_angle_deg, crack_limit_line, crack_start, crack_section, crack_centroid_shift : crack model (see
-        ``tooth.Crack``; defaults: Tian 2004 / Wu et al. 2008 / Chen & Shao 2011)
+    crack_angle_deg, crack_limit_line, crack_start, crack_section, crack_centroid_shift, crack_fillet_tangent_deg :
+        crack geometry and beam model (see ``tooth.Crack``); crack_start default 'iso30' (ISO 6336-3 30 deg tangent
+        point of the fillet, where root cracks start; 'base' is the base circle of Tian 2004 / Chen & Shao 2011)
+    crack_compliance : 'fe' (default): the cracked tooth's compliance is the healthy tooth's plus the crack
+        increment fitted to plane-stress FE samples with the crack faces in contact (``crack_calibration.py``);
+        'beam': the reduced-section beam of Tian 2004 (``tooth.ToothModel`` with the crack)
+    fe_correction : add to every pair the FE-calibrated correction of the healthy pair compliance
+        (``fe_calibration.py``; the IAM-TVMS pair alone is 2-6 % stiffer than the plane-stress FE); calibrated
+        with all terms on and added as it is when one is switched off (a switch shows its term's effect)
+    table_stiffness : 'secant' (default): k = F / delta at the table's load, so that the GearPair FMU's
+        N = K delta gives the static deflection exactly; 'tangent': k = dF/d(delta) there (the Hertz part
+        stiffer by 1/0.9), the stiffness of small vibrations about that load (docs/crack_model.md, measured
+        effect on the response: bench/bench_tangent_stiffness.py)
     n_int : integration panels over the tooth height; n_grid : contact positions per tooth
     """
 
@@ -68,15 +82,24 @@ class StiffnessOptions:
     axial: bool = True
     crack_angle_deg: float = 45.0
     crack_limit_line: str = "parallel"
-    crack_start: str = "base"
+    crack_start: str = "iso30"
     crack_section: str = "limit"
     crack_centroid_shift: bool = False
+    crack_fillet_tangent_deg: float = 30.0
+    crack_compliance: str = "fe"
+    fe_correction: bool = True
+    table_stiffness: str = "secant"
     n_int: int = 64
     n_grid: int = 801
 
     def __post_init__(self):
         if self.hertz not in HERTZ_MODELS:
             raise ValueError(f"hertz = {self.hertz!r}: allowed values are {HERTZ_MODELS}")
+        if self.table_stiffness not in TABLE_STIFFNESS:
+            raise ValueError(f"table_stiffness = {self.table_stiffness!r}: allowed values are {TABLE_STIFFNESS}")
+        if self.crack_compliance not in CRACK_COMPLIANCE_MODELS:
+            raise ValueError(f"crack_compliance = {self.crack_compliance!r}: allowed values are "
+                             f"{CRACK_COMPLIANCE_MODELS}")
         if self.n_int < 4 or self.n_grid < 16:
             raise ValueError(f"n_int = {self.n_int}, n_grid = {self.n_grid}: need n_int >= 4 and n_grid >= 16")
 
@@ -88,7 +111,8 @@ def literature_options(name: str, **changes) -> StiffnessOptions:
       (radial line below it), linear Hertz, no fillet foundation, no coupling;
     * ``'chen_shao2011'``: the same with the Sainsot et al. (2004) fillet-foundation term.
     """
-    base = dict(root_segment=False, real_profile=False, coupling=False, hertz="linear")
+    base = dict(root_segment=False, real_profile=False, coupling=False, hertz="linear", crack_start="base",
+                crack_compliance="beam", fe_correction=False)
     presets = {"tian2004": dict(base, fillet_foundation=False), "chen_shao2011": dict(base, fillet_foundation=True)}
     if name not in presets:
         raise ValueError(f"literature model {name!r}: known ones are {sorted(presets)}")
@@ -142,13 +166,16 @@ class ToothCurves:
 def crack_of(options: StiffnessOptions, level: float) -> Crack:
     """the ``tooth.Crack`` of ``level`` % with the crack settings of ``options``."""
     return Crack(level, options.crack_angle_deg, options.crack_limit_line, options.crack_start,
-                 options.crack_section, options.crack_centroid_shift)
+                 options.crack_section, options.crack_centroid_shift, options.crack_fillet_tangent_deg)
 
 
 def tooth_curves(pair: GearPair, which: str, options: StiffnessOptions, crack_level: float = 0.0) -> ToothCurves:
     gear = pair.pinion if which == "pinion" else pair.gear
     crack = crack_of(options, crack_level) if crack_level > 0 else None
-    tm = ToothModel(gear, options.root_segment, options.real_profile, crack, options.n_int)
+    fe_crack = crack is not None and options.crack_compliance == "fe"
+    if fe_crack:   # the beam stays healthy; the crack geometry is checked (a crack that cuts the tooth off)
+        ToothModel(gear, options.root_segment, options.real_profile, crack, 4)
+    tm = ToothModel(gear, options.root_segment, options.real_profile, None if fe_crack else crack, options.n_int)
     s = np.linspace(pair.s_start, pair.s_end, options.n_grid)
     r = pair.contact_radius_pinion(s) if which == "pinion" else pair.contact_radius_gear(s)
     c = tm.compliances(r)
@@ -156,6 +183,10 @@ def tooth_curves(pair: GearPair, which: str, options: StiffnessOptions, crack_le
     on = {"bending": options.bending, "shear": options.shear, "axial": options.axial,
           "fillet": options.fillet_foundation}
     total = sum(parts[k] for k in parts if on[k]) if any(on.values()) else np.zeros_like(s)
+    if fe_crack:
+        from .fe_calibration import crack_correction
+        parts["crack"] = crack_correction(pair, crack)(s, crack_level)
+        total = total + parts["crack"]
     from .coupling import features
     feats = features(gear, r)
     return ToothCurves(s, parts, CubicSpline(s, total), CubicSpline(s, feats), CubicSpline(s, c["x_c"]))
@@ -196,14 +227,18 @@ class MeshStiffness:
             "pinion_torque_Nm": self.mesh_force * p.r_b,
             "crack_tooth": 0, "crack_flank": "driving (loaded) flank of pinion tooth 0",
         }
-        o, d = self.options, StiffnessOptions()
-        crack_keys = ("crack_angle_deg", "crack_limit_line", "crack_start", "crack_section", "crack_centroid_shift")
-        if all(getattr(o, k) == getattr(d, k) for k in crack_keys):
-            h["crack_model"] = ("Tian 2004 / Wu, Zuo & Parey 2008 / Chen & Shao 2011: straight crack from the base "
-                                "circle at 45 deg, depth along the crack, 100 % at the centreline, cracked side "
-                                "limited to h_q from the crack start, parallel limit line")
+        o = self.options
+        start = {"base": "the base circle (Tian 2004)", "iso30": "the ISO 6336-3 30 deg tangent point of the fillet",
+                 "fillet": f"the fillet point of tangent angle {o.crack_fillet_tangent_deg:g} deg",
+                 "clamp": "the clamped root section"}[o.crack_start]
+        geometry = (f"straight crack from {start} at {o.crack_angle_deg:g} deg to the centreline, depth along the "
+                    "crack, 100 % at the centreline")
+        if o.crack_compliance == "fe":
+            h["crack_model"] = ("FE-calibrated (cemg.stiffness.fe_calibration): healthy tooth + crack increment fitted "
+                                "to plane-stress FE with the crack faces in contact; " + geometry)
         else:
-            h["crack_model"] = "custom: see opt_crack_* (tooth.Crack)"
+            h["crack_model"] = (f"reduced-section beam (Tian 2004 / Chen & Shao 2011; section {o.crack_section!r}, "
+                                f"limit line {o.crack_limit_line!r}); " + geometry)
         for k, v in asdict(self.options).items():
             h[f"opt_{k}"] = v
         h["slot_of_tooth"] = ",".join(str(int(v)) for v in slot_assignment(p.Z, self.pair.contact_ratio))
@@ -328,6 +363,10 @@ def _mesh_stiffness(theta, u, crack_level_percent, pair, options, mesh_force, ge
     healthy = active & ~cracked
     c_struct[healthy] = cp0.total(S[healthy]) + cg.total(S[healthy])
     c_struct[cracked] = cpc.total(S[cracked]) + cg.total(S[cracked])
+    d0 = None
+    if options.fe_correction:
+        from .fe_calibration import healthy_correction
+        d0 = healthy_correction(pair)
     # coupling between slots holding adjacent teeth (lead = tooth k, trail = tooth k+1)
     C_off = np.zeros((n, n_slots, n_slots))
     if options.coupling and n_slots > 1:
@@ -356,7 +395,8 @@ def _mesh_stiffness(theta, u, crack_level_percent, pair, options, mesh_force, ge
     eye = np.eye(n_slots)[None, :, :]
     for it in range(60):
         kh = hertz_stiffness(options.hertz, E_h, nu_h, Lw, np.where(active, F_pairs, 1.0))
-        diag = np.where(active, c_struct + 1.0 / kh, 1.0)
+        c_fe = 0.0 if d0 is None else d0(S, np.where(active, F_pairs, F))   # FE correction at the pair force
+        diag = np.where(active, c_struct + c_fe + 1.0 / kh, 1.0)
         C = C_off + eye * diag[:, :, None]
         rhs = active.astype(float)
         if np.any(diag[active] <= 0):
@@ -365,9 +405,14 @@ def _mesh_stiffness(theta, u, crack_level_percent, pair, options, mesh_force, ge
         kp = np.where(active, kp, 0.0)
         km = kp.sum(axis=1)
         F_new = F * kp / km[:, None]
-        if options.hertz != "nonlinear" or np.max(np.abs(F_new - F_pairs)) < 1e-10 * F:
+        if (options.hertz != "nonlinear" and d0 is None) or np.max(np.abs(F_new - F_pairs)) < 1e-10 * F:
             break
         F_pairs = F_new
+    if options.table_stiffness == "tangent":     # d(delta) = C_t dF at the pair forces found above
+        c_fe = 0.0 if d0 is None else d0.tangent(S, np.where(active, F_pairs, F))
+        diag = np.where(active, c_struct + c_fe + HERTZ_TANGENT_FACTOR[options.hertz] / kh, 1.0)
+        kp = np.where(active, np.linalg.solve(C_off + eye * diag[:, :, None], rhs[:, :, None])[:, :, 0], 0.0)
+        km = kp.sum(axis=1)
     S = np.where(active, S, 0.0)
     return MeshStiffness(theta, km, kp, S, tooth_of_slot, pair, options, float(crack_level_percent), F,
                          n_contact=active.sum(axis=1))
@@ -377,7 +422,8 @@ def pair_stiffness_along_path(s, crack_level_percent: float = 0.0, pair: GearPai
                               options: StiffnessOptions | None = None, mesh_force: float | None = None,
                               gear_torque: float | None = None, pinion_torque: float | None = None) -> dict:
     """Stiffness (N/m) of one tooth pair carrying the whole load alone at contact positions s (m), and its
-    parts as compliances (m/N): 'k', 'hertz', 'pinion' (dict of terms), 'gear' (dict of terms)."""
+    parts as compliances (m/N): 'k', 'hertz', 'pinion' (dict of terms, with 'crack' for the FE-calibrated crack
+    increment), 'gear' (dict of terms), 'fe_correction' (the FE-calibrated healthy-pair correction D_0)."""
     pair = GearPair() if pair is None else pair
     options = StiffnessOptions() if options is None else options
     F = mesh_force_from_load(pair, mesh_force, gear_torque, pinion_torque)
@@ -390,6 +436,11 @@ def pair_stiffness_along_path(s, crack_level_percent: float = 0.0, pair: GearPai
     kh = hertz_stiffness(options.hertz, 2.0 * p.E * g.E / (p.E + g.E), 0.5 * (p.nu + g.nu), p.face_width,
                          np.full(s.shape, F))
     c = cp.total(s) + cg.total(s) + 1.0 / kh
+    d0 = np.zeros_like(s)
+    if options.fe_correction:
+        from .fe_calibration import healthy_correction
+        d0 = healthy_correction(pair)(s, np.full(s.shape, F))
+    c = c + d0
     parts_p = {k: CubicSpline(cp.s, v)(s) for k, v in cp.parts.items()}
     parts_g = {k: CubicSpline(cg.s, v)(s) for k, v in cg.parts.items()}
-    return {"k": 1.0 / c, "hertz": 1.0 / kh, "pinion": parts_p, "gear": parts_g, "mesh_force": F}
+    return {"k": 1.0 / c, "hertz": 1.0 / kh, "pinion": parts_p, "gear": parts_g, "fe_correction": d0, "mesh_force": F}

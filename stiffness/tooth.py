@@ -47,8 +47,10 @@ through the whole face width, by Chen & Shao (Eng. Fail. Anal. 18 (2011) 2149-21
 Selectable alternatives (a modelling choice each, not a correction):
 
 * ``start='iso30'``: start at the ISO 6336-3 30-degree tangent point of the fillet (lower on the fillet, where
-  the bending moment is larger; this was the default before, with ``section='crack'`` and
-  ``centroid_shift=True``);
+  the bending stress is largest and fatigue cracks start; the default of ``model.StiffnessOptions``, which
+  clamps the beam at the root circle: a crack from the base circle would leave the material below it sound);
+  ``start='fillet'``: at the fillet point whose tangent makes ``fillet_tangent_deg`` with the centreline
+  (a given fillet position; 30 deg is 'iso30');
   ``start='clamp'``: at the clamped section of the beam (root circle with improvement 1).
 * ``section='crack'``: below the crack tip the section ends at the crack line itself, not at x = h_q (the
   material between the crack and the limit line, which is joined to the loaded tooth part, carries load:
@@ -87,7 +89,7 @@ def sainsot_coefficients(h_f: float, theta_f: float) -> dict:
     return out
 
 
-CRACK_STARTS = ("base", "iso30", "clamp")
+CRACK_STARTS = ("base", "iso30", "fillet", "clamp")
 CRACK_SECTIONS = ("limit", "crack")
 CRACK_LIMIT_LINES = ("parallel", "tip")
 
@@ -100,10 +102,13 @@ class Crack:
     angle_deg : angle between the crack and the tooth centreline (default 45 deg)
     limit_line : above the crack tip, 'parallel' (Tian 2004 / Chen & Shao 2011) or 'tip' (Mohammed et al. 2013)
     start : 'base' (profile point on the base circle, Tian 2004), 'iso30' (ISO 6336-3 30 deg tangent point of
-            the fillet), 'clamp' (the clamped section of the beam)
+            the fillet), 'fillet' (the fillet point of tangent angle ``fillet_tangent_deg``), 'clamp' (the
+            clamped section of the beam)
     section : below the crack tip, 'limit' (cracked side ends at x = h_q, Tian 2004) or 'crack' (at the crack)
     centroid_shift : moment arm of the axial force from the centroid of the reduced section (else from the
                      centreline, as Tian 2004 and Chen & Shao 2011)
+    fillet_tangent_deg : with start='fillet', the angle (deg) between the fillet tangent and the centreline at the
+                         crack start (ISO 6336-3: 30 deg)
     """
 
     level_percent: float = 0.0
@@ -112,6 +117,7 @@ class Crack:
     start: str = "base"
     section: str = "limit"
     centroid_shift: bool = False
+    fillet_tangent_deg: float = 30.0
 
     def __post_init__(self):
         if not (np.isfinite(self.level_percent) and 0.0 <= self.level_percent <= 100.0):
@@ -169,7 +175,9 @@ class ToothModel:
             xs, ys = g.point_at_radius(g.r_b, self.real_profile)
         elif c.start == "iso30" and self.real_profile:
             xs, ys = g.critical_point_30()
-        else:   # 'clamp' (and 'iso30' on the simplified profile, which has no fillet)
+        elif c.start == "fillet" and self.real_profile:
+            xs, ys = g.fillet_tangent_point(c.fillet_tangent_deg)
+        else:   # 'clamp' (and 'iso30', 'fillet' on the simplified profile, which has no fillet)
             xs, ys = float(g.half_thickness(np.array([self.y0]), self.real_profile)[0]), self.y0
         if ys < self.y0:   # clamped above the start point (no root segment): start at the clamp
             xs, ys = float(g.half_thickness(np.array([self.y0]), self.real_profile)[0]), self.y0

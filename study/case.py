@@ -8,8 +8,8 @@ case's labels (the scenario's ``[labels]`` table, which the master copies unchan
 Knobs (units in the names):
 
 * ``crack_percent``: root crack level of pinion tooth 0, % (0 = healthy);
-* ``crack_start``: where the crack starts; ``"base_circle"``, the crack model of Tian (2004) and
-  Chen & Shao (2011) that the stiffness model implements;
+* ``crack_start``: where the crack starts: ``"iso30_fillet"`` (default), the ISO 6336-3 30 deg tangent point
+  of the fillet, where root cracks start; ``"base_circle"``, the start of Tian (2004) and Chen & Shao (2011);
 * ``load``: a load preset of the reference study (``"25lb"``, ``"50lb"``: brake torques of 25 and 50
   lbf.in on the gear shaft), or ``gear_torque_Nm`` given directly (then ``load`` is None);
 * ``V_ll_V``, ``f_s_Hz``: supply line-to-line RMS voltage and frequency (None: the template's);
@@ -34,7 +34,8 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
-CRACK_STARTS = ("base_circle",)
+#: the case's crack starts and the ``StiffnessOptions.crack_start`` each one is
+CRACK_STARTS = {"iso30_fillet": "iso30", "base_circle": "base"}
 GEAR_ALIAS, MOTOR_ALIAS = "mechanical", "electrical"
 
 # Initial speed guess (only shortens the settling; the settle time absorbs the rest): slip of the default
@@ -66,7 +67,7 @@ class Case:
     crack_percent: float = 0.0
     load: str | None = "25lb"
     gear_torque_Nm: float | None = None
-    crack_start: str = "base_circle"
+    crack_start: str = "iso30_fillet"
     V_ll_V: float | None = None
     f_s_Hz: float | None = None
     template: str = "default"
@@ -100,7 +101,8 @@ class Case:
     def name(self) -> str:
         crack = f"{self.crack_percent:g}".replace(".", "p")
         load = self.load if self.load is not None else f"{self.torque_Nm:g}Nm".replace(".", "p")
-        return f"crack{crack.zfill(2)}_{load}"
+        start = f"_{self.crack_start}" if self.crack_percent > 0 and self.crack_start != "iso30_fillet" else ""
+        return f"crack{crack.zfill(2)}{start}_{load}"
 
     def labels(self) -> dict:
         """What the results of this case are labelled with (the scenario's ``[labels]``)."""
@@ -111,7 +113,10 @@ class Case:
     # ---- the stiffness table ----
     def _reference_table(self) -> Path | None:
         """The shipped reference table of this case, if there is one (same crack level and load)."""
-        if self.crack_start != "base_circle" or self.load is None:
+        from cemg.stiffness import StiffnessOptions
+
+        if self.load is None or (self.crack_percent > 0
+                                 and CRACK_STARTS[self.crack_start] != StiffnessOptions().crack_start):
             return None
         level = f"{self.crack_percent:g}"
         if "." in level:
@@ -128,7 +133,7 @@ class Case:
         return str(self._generated_table())
 
     def _generated_table(self) -> Path:
-        from cemg.stiffness import compute_mesh_stiffness
+        from cemg.stiffness import StiffnessOptions, compute_mesh_stiffness
         from cemg.stiffness.table_file import write_table
 
         key = hashlib.sha256(repr((self.crack_percent, self.crack_start, self.torque_Nm,
@@ -137,7 +142,9 @@ class Case:
         if path.is_file():
             return path
         try:
-            table = compute_mesh_stiffness(float(self.crack_percent), gear_torque=self.torque_Nm).to_table()
+            options = StiffnessOptions(crack_start=CRACK_STARTS[self.crack_start])
+            table = compute_mesh_stiffness(float(self.crack_percent), options=options,
+                                           gear_torque=self.torque_Nm).to_table()
         except Exception as exc:
             raise CaseError(f"case {self.name}: the mesh stiffness table could not be computed ({exc})") from None
         if self.load is not None:
@@ -206,6 +213,6 @@ def _stiffness_code_hash() -> str:
 
     root = Path(stiffness.__file__).resolve().parent
     h = hashlib.sha256()
-    for f in sorted(root.glob("*.py")) + [root / "resources" / "coupling_coefficients.txt"]:
+    for f in sorted(root.glob("*.py")) + sorted((root / "resources").glob("*.txt")):
         h.update(f.name.encode() + f.read_bytes())
     return h.hexdigest()[:16]

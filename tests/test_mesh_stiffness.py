@@ -181,7 +181,8 @@ def test_reference_tables_are_current(tag):
     for lv, tab in zip((0, 20, 40, 60), tabs):
         ref = read_table(RESOURCE_DIR / table_name(lv, tag))
         assert ref.n_points == REFERENCE_N_POINTS and ref.n_points % 19 == 0
-        assert ref.header["opt_crack_start"] == "base" and ref.header["opt_crack_section"] == "limit"
+        assert ref.header["opt_crack_start"] == StiffnessOptions().crack_start == "iso30"
+        assert ref.header["opt_crack_section"] == "limit" and ref.header["opt_crack_compliance"] == "fe"
         np.testing.assert_allclose(ref.k_mesh, tab.k_mesh, rtol=1e-9)
         np.testing.assert_allclose(ref.k_pairs, tab.k_pairs, rtol=1e-9, atol=1e-3)
         np.testing.assert_allclose(ref.s_pairs, tab.s_pairs, rtol=0, atol=1e-12)
@@ -292,19 +293,25 @@ def test_crack_reduction_in_published_range_with_the_published_model(level):
     assert lo - LITERATURE_TOL <= red <= hi + LITERATURE_TOL, red
 
 
+#: the IAM-TVMS with the beam model of the crack from the base circle (the default before the FE-calibrated crack
+#: model, tests/test_fe_calibration.py)
+BEAM = dict(crack_start="base", crack_compliance="beam", fe_correction=False)
+
+
 def test_crack_reduction_of_the_full_model():
-    """IAM-TVMS (root segment, real profile, Sainsot foundation, nonlinear Hertz at the 25 lb load, coupling):
-    the same crack lowers the single-pair stiffness far less than in Tian's model, because the cracked tooth
-    beam is a smaller part of the pair compliance (the gear-body term and the contact at 39 N add about 70 %
-    of it); the FE (tests/test_mesh_stiffness_fe.py, crack faces in contact) agrees. Values: 0.7, 2.0, 3.6 %
-    at 20, 40, 60 % (tables: at most 0.8, 2.4, 5.0 % over the revolution)."""
-    reds = [_single_contact_reduction(None, lv) for lv in (20.0, 40.0, 60.0)]
+    """IAM-TVMS (root segment, real profile, Sainsot foundation, nonlinear Hertz at the 25 lb load, coupling)
+    with the beam model of the crack from the base circle: the same crack lowers the single-pair stiffness far
+    less than in Tian's model, because the cracked tooth beam is a smaller part of the pair compliance (the
+    gear-body term and the contact at 39 N add about 70 % of it). Values: 0.7, 2.0, 3.6 % at 20, 40, 60 %
+    (tables: at most 0.8, 2.4, 5.0 % over the revolution). The FE disagrees on the shape along the path of
+    contact (tests/test_fe_calibration.py)."""
+    reds = [_single_contact_reduction(StiffnessOptions(**BEAM), lv) for lv in (20.0, 40.0, 60.0)]
     np.testing.assert_allclose(reds, [0.7, 2.0, 3.6], atol=0.15)
     tian = [_single_contact_reduction(literature_options("tian2004"), lv) for lv in (20.0, 40.0, 60.0)]
     assert np.all(np.array(reds) < np.array(tian))
     # the crack-model choices remain selectable and do what they say
-    iso30 = _single_contact_reduction(StiffnessOptions(crack_start="iso30"), 60.0)
-    crackline = _single_contact_reduction(StiffnessOptions(crack_section="crack"), 60.0)
+    iso30 = _single_contact_reduction(StiffnessOptions(**{**BEAM, "crack_start": "iso30"}), 60.0)
+    crackline = _single_contact_reduction(StiffnessOptions(**BEAM, crack_section="crack"), 60.0)
     assert crackline < reds[2] < iso30
 
 
@@ -334,9 +341,11 @@ def test_options_switch_terms():
     nocpl = compute_mesh_stiffness(0.0, options=StiffnessOptions(coupling=False), n_points=720)
     assert np.all(nocpl.k_mesh[dbl] > base.k_mesh[dbl])
     np.testing.assert_allclose(nocpl.k_mesh[~dbl], base.k_mesh[~dbl], rtol=1e-12)
-    lin = compute_mesh_stiffness(0.0, options=StiffnessOptions(hertz="linear"), n_points=720)
-    hi = compute_mesh_stiffness(0.0, options=StiffnessOptions(hertz="linear"), n_points=720, mesh_force=5000.0)
-    np.testing.assert_allclose(lin.k_mesh, hi.k_mesh, rtol=1e-12)         # linear Hertz: load independent
+    # linear Hertz: load independent (without the FE-calibrated correction, which depends on the load)
+    lin_opts = StiffnessOptions(hertz="linear", fe_correction=False)
+    lin = compute_mesh_stiffness(0.0, options=lin_opts, n_points=720)
+    hi = compute_mesh_stiffness(0.0, options=lin_opts, n_points=720, mesh_force=5000.0)
+    np.testing.assert_allclose(lin.k_mesh, hi.k_mesh, rtol=1e-12)
     nl_hi = compute_mesh_stiffness(0.0, n_points=720, mesh_force=5000.0)
     assert np.all(nl_hi.k_mesh > base.k_mesh)                              # nonlinear: stiffer at higher load
     for opt in (dict(fillet_foundation=False), dict(hertz="off"), dict(shear=False)):
@@ -397,3 +406,45 @@ def test_iso6336_stiffness_in_newton_per_metre_and_the_square_wave_uses_it():
     assert table.header["k_single_N_per_m"] == pytest.approx(iso["c_prime_N_per_m"], rel=1e-12)
     # the mean over the grid: the contact edges fall on a grid of 200 points per tooth (0.5 %)
     assert table.k_mesh.mean() == pytest.approx(iso["c_gamma_N_per_m"], rel=5e-3)
+
+
+def test_iso6336_low_load_branch():
+    """ISO 6336-1: below F_t K_A / b = 100 N/mm, c' and c_gamma_alpha scale with (F_t K_A / b / 100)^0.25; the
+    two branches meet at 100 N/mm; the '25 lb' load (2.3 N/mm) is flagged as on that branch."""
+    base = iso6336_stiffness()
+    at100 = iso6336_stiffness(line_load_N_per_mm=100.0)
+    assert not at100["low_load_branch"] and at100["c_prime"] == pytest.approx(base["c_prime"], rel=1e-12)
+    just_below = iso6336_stiffness(line_load_N_per_mm=100.0 - 1e-9)
+    assert just_below["low_load_branch"] and just_below["c_prime"] == pytest.approx(base["c_prime"], rel=1e-9)
+    pair = GearPair()
+    F_t = LOAD_PRESETS_NM["25lb"] / pair.gear.r_p                 # tangential force at the reference circle
+    w = F_t / (pair.pinion.face_width * 1e3)
+    assert 2.2 < w < 2.4
+    low = iso6336_stiffness(line_load_N_per_mm=w)
+    assert low["low_load_branch"]
+    assert low["c_prime"] / base["c_prime"] == pytest.approx((w / 100) ** 0.25, rel=1e-12)
+    assert low["c_gamma_N_per_m"] / base["c_gamma_N_per_m"] == pytest.approx((w / 100) ** 0.25, rel=1e-12)
+    with pytest.raises(ValueError, match="line_load_N_per_mm"):
+        iso6336_stiffness(line_load_N_per_mm=-1.0)
+
+
+@pytest.mark.parametrize("level", [0.0, 60.0])
+def test_tangent_table_is_the_derivative_of_the_secant_force_deflection(level):
+    """table_stiffness='tangent' is dF/d(delta) of the model's own force-deflection law delta(F) = F / k_sec(F)
+    (central difference in the load), in single and double contact; with the nonlinear Hertz law it is stiffer
+    than the secant stiffness, with every load-dependent term off it equals it."""
+    F, eps = 39.14, 1e-4
+    theta = np.linspace(0.0, 2 * math.pi / 19, 41)
+    delta = [F * (1 + d) / mesh_stiffness_at(theta, level, mesh_force=F * (1 + d)).k_mesh for d in (-eps, eps)]
+    k_num = 2 * eps * F / (delta[1] - delta[0])
+    tan = mesh_stiffness_at(theta, level, options=StiffnessOptions(table_stiffness="tangent"), mesh_force=F)
+    np.testing.assert_allclose(tan.k_mesh, k_num, rtol=1e-5)
+    sec = mesh_stiffness_at(theta, level, mesh_force=F)
+    assert np.all(tan.k_mesh > 1.02 * sec.k_mesh) and np.all(tan.k_mesh < 1.06 * sec.k_mesh)
+    assert set(tan.n_contact) == {1, 2}
+    lin = dict(hertz="linear", fe_correction=False)
+    np.testing.assert_allclose(
+        mesh_stiffness_at(theta, level, options=StiffnessOptions(table_stiffness="tangent", **lin), mesh_force=F).k_mesh,
+        mesh_stiffness_at(theta, level, options=StiffnessOptions(**lin), mesh_force=F).k_mesh, rtol=1e-12)
+    with pytest.raises(ValueError, match="table_stiffness"):
+        StiffnessOptions(table_stiffness="chord")

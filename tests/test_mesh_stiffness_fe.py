@@ -122,3 +122,21 @@ def test_fe_tooth_compliance_is_mesh_converged_to_1_percent(s, level):
     c = [fe.fe_tooth_compliance(g, PAIR.contact_radius_pinion(sa), b, tm, None, refine=r)[0] for r in (0.7, 1.0, 1.4)]
     assert abs(c[1] / c[2] - 1) < 0.01 and abs(c[0] / c[2] - 1) < 0.01
     assert abs(c[1] - c[2]) < abs(c[0] - c[2])
+
+
+def test_double_contact_coupling_against_fe_with_two_loaded_teeth():
+    """in double contact (both pairs loaded at once on one FE mesh per gear, common transmission error) the
+    IAM-TVMS with the tooth-coupling term agrees with the FE within 3 %; without it the model is far too stiff
+    (about +20 %; bench/fe_double_contact.py covers the whole double-contact zone)."""
+    from cemg.stiffness import StiffnessOptions, mesh_stiffness_at
+    s_lead = np.array([0.5 * (PAIR.s_start + PAIR.base_pitch + PAIR.s_end)])
+    k_fe, C = fe.fe_double_contact_stiffness(PAIR, s_lead, F, refine=0.7)
+    np.testing.assert_allclose(C[0], C[0].T, rtol=1e-2)         # Maxwell-Betti
+    theta = (s_lead - PAIR.s_start) / PAIR.pinion.r_b
+    k = mesh_stiffness_at(theta, 0.0, PAIR, mesh_force=F)
+    assert k.n_contact[0] == 2
+    assert abs(k.k_mesh[0] / k_fe[0] - 1) < 0.03
+    uncoupled = mesh_stiffness_at(theta, 0.0, PAIR, StiffnessOptions(coupling=False), mesh_force=F).k_mesh[0]
+    assert uncoupled / k_fe[0] - 1 > 0.10
+    with pytest.raises(ValueError, match="not in double contact"):
+        fe.fe_double_contact_stiffness(PAIR, np.array([PAIR.s_start]), F)
