@@ -2,8 +2,9 @@
 
     python bench/fe_mesh_stiffness.py [--refine 1.5] [--force 39.14]
 
-For contact positions along the whole path of contact, healthy and with the 60 % crack (default crack model,
-Tian 2004: from the base circle at 45 deg): the FE pair stiffness (pinion and gear, each the whole gear held at
+For contact positions along the whole path of contact, healthy and with the 60 % crack from the base circle at
+45 deg (Tian 2004's start; the model: FE-calibrated crack increment, bench/fe_crack_model.py compares it with the
+beam model): the FE pair stiffness (pinion and gear, each the whole gear held at
 its bore, Hertz pressure on the flank, crack faces in frictionless contact, see stiffness/fe.py)
 against the analytical one, and the FE with a free slit (faces may interpenetrate: unphysical where the load
 closes the crack); also a mesh-refinement check at the pitch point.
@@ -13,7 +14,7 @@ import time
 
 import numpy as np
 
-from cemg.stiffness import Crack, GearPair, ToothModel, pair_stiffness_along_path
+from cemg.stiffness import Crack, GearPair, StiffnessOptions, ToothModel, pair_stiffness_along_path
 from cemg.stiffness import fe
 
 
@@ -31,7 +32,7 @@ def main():
         t = time.perf_counter()
         tm = ToothModel(pair.pinion, crack=Crack(level)) if level else None
         k_fe, info = fe.fe_pair_stiffness(pair, s, a.force, tm, n_side=None, refine=a.refine)
-        k_an = pair_stiffness_along_path(s, level, pair, mesh_force=a.force)["k"]
+        k_an = pair_stiffness_along_path(s, level, pair, StiffnessOptions(crack_start="base"), mesh_force=a.force)["k"]
         print(f"crack {level:.0f} % ({time.perf_counter() - t:.1f} s)")
         if level == 0.0:
             k0_fe, k0_an = k_fe, k_an

@@ -12,7 +12,8 @@ Public API::
 * ``coupling.py``   tooth coupling through the gear body (improvement 3), FE-derived coefficients
 * ``model.py``      assembly over one pinion revolution (seed eq. (28)), options, load
 * ``tables.py``     table files (``stiffness/table_file.py`` format), reference tables, figure
-* ``fe.py``         plane-stress finite-element cross-check (scikit-fem)
+* ``fe.py``         plane-stress finite-element model (scikit-fem, meshed by triangle): cross-checks, calibrations
+* ``fe_calibration.py`` FE-calibrated corrections: healthy pair D_0, cracked tooth D_c (stored coefficients)
 * ``iso6336.py``    ISO 6336-1 method B c' and c_gamma
 """
 from .geometry import Gear, GearPair

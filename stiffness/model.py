@@ -17,6 +17,11 @@ finite-element computation of the gear body (``coupling.py``): no closed form th
 published. With the nonlinear Hertz model (improvement 4) C depends on the pair forces; the fixed point
 F_i = F k_i / k_mesh is found by iteration (secant stiffness).
 
+FE calibration (``fe_calibration.py``, docs/crack_model.md): each pair's compliance also gets D_0(s, F_i) / (E L),
+the FE pair compliance minus the IAM one (fitted to plane-stress FE samples), and the cracked tooth 0 has the
+healthy tooth's compliance plus the FE crack increment D_c(s, level) / (E L) (crack faces in contact), unless
+``crack_compliance='beam'`` (the reduced section of Tian 2004 in ``tooth.py``).
+
 Kinematics: pinion tooth k (k = 0 carries the crack) enters contact at theta_p = 2 pi k / Z_p, at the start
 of the path of contact; its contact point is s_k = s_start + r_bp mod(theta_p - 2 pi k / Z_p, 2 pi) while
 s_k <= s_end, evaluated at each angle of the table grid from the exact angle (integer arithmetic on the grid,
@@ -60,7 +65,7 @@ class StiffnessOptions:
         crack geometry and beam model (see ``tooth.Crack``); crack_start default 'iso30' (ISO 6336-3 30 deg tangent
         point of the fillet, where root cracks start; 'base' is the base circle of Tian 2004 / Chen & Shao 2011)
     crack_compliance : 'fe' (default): the cracked tooth's compliance is the healthy tooth's plus the crack
-        increment fitted to plane-stress FE samples with the crack faces in contact (``crack_calibration.py``);
+        increment fitted to plane-stress FE samples with the crack faces in contact (``fe_calibration.py``);
         'beam': the reduced-section beam of Tian 2004 (``tooth.ToothModel`` with the crack)
     fe_correction : add to every pair the FE-calibrated correction of the healthy pair compliance
         (``fe_calibration.py``; the IAM-TVMS pair alone is 2-6 % stiffer than the plane-stress FE); calibrated

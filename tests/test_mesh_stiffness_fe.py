@@ -4,13 +4,14 @@ import pytest
 
 pytest.importorskip("skfem")
 
-from cemg.stiffness import GearPair, ToothModel, Crack, pair_stiffness_along_path  # noqa: E402
+from cemg.stiffness import GearPair, ToothModel, Crack, StiffnessOptions, pair_stiffness_along_path  # noqa: E402
 from cemg.stiffness import fe  # noqa: E402
 from cemg.stiffness.coupling import coupling_model, features, fe_coupling_samples  # noqa: E402
 
 PAIR = GearPair()
 S = np.array([-0.0020, -0.0004, 0.0011])        # single-tooth contact zone: near its start, middle, end
 F = 39.14                                      # '25 lb' load
+BASE = StiffnessOptions(crack_start="base")    # the start of Crack()'s default, as the FE cracks below
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,7 @@ def test_fe_single_pair_stiffness_within_10_percent(gear_compliance, level):
     tm = ToothModel(PAIR.pinion, crack=Crack(level)) if level else None
     cp = fe.fe_tooth_compliance(PAIR.pinion, PAIR.contact_radius_pinion(S), b, tm, None, refine=0.7)
     k_fe = 1.0 / (cp + gear_compliance + 1.0 / (np.pi * PAIR.pinion.E * PAIR.pinion.face_width))
-    k_an = pair_stiffness_along_path(S, level, PAIR, mesh_force=F)["k"]
+    k_an = pair_stiffness_along_path(S, level, PAIR, BASE, mesh_force=F)["k"]
     assert np.all(np.abs(k_an / k_fe - 1) < 0.10), (k_an, k_fe)
 
 
@@ -62,7 +63,7 @@ def test_fe_crack_faces_close_under_the_load(gear_compliance):
     ca = 1.0 / (np.pi * g.E * g.face_width)
     loss_fe = 1 - (c0 + gear_compliance[i] + ca) / (f @ u_con + gear_compliance[i] + ca)
     an = pair_stiffness_along_path(np.array([s, s]), 0.0, PAIR, mesh_force=F)["k"][0]
-    loss_an = 1 - pair_stiffness_along_path(np.array([s]), 60.0, PAIR, mesh_force=F)["k"][0] / an
+    loss_an = 1 - pair_stiffness_along_path(np.array([s]), 60.0, PAIR, BASE, mesh_force=F)["k"][0] / an
     assert 0.0 < loss_fe < 0.05 and 0.0 < loss_an < 0.05
 
 
