@@ -1,0 +1,492 @@
+"""The sweep engine: a sweep spec (:mod:`cemg.study.sweep_spec`) -> one simulation per grid point and one
+analysis per (point, channel, SNR, seed), run as Dask tasks, each artefact in the content-addressed cache
+(:mod:`cemg.study.cache`) -> ``features.parquet``, the labelled data set (:mod:`cemg.study.dataset`) and the
+report.
+
+    cemg sweep SPEC.toml [--scheduler tcp://host:port] [--workers N] [-o DIR] [--cache DIR]
+
+Execution (``dask.distributed``): without a scheduler address an embedded ``LocalCluster`` of ``workers``
+processes with one thread each; with one, the existing cluster (``dask scheduler`` + ``dask worker``
+processes, which must see the cache folder and have cemg installed). A task whose worker dies is
+rescheduled by Dask on another worker (plus ``RETRIES`` retries of a task that raises); a task that still
+fails is reported after the others finished, so finished work stays in the cache.
+
+Cache keys (everything that determines an artefact, docs/sweeps.md):
+
+* a run: the scenario text of the point (template + case + grid values + [simulation] overrides) with each
+  ``stiffness_table`` replaced by the SHA-256 of the table's content; the FMUs' identities
+  (:func:`fmu_identity`: the archive without its stiffness tables, so adding a table to the FMU's
+  resources changes no run that does not use it); the master's code; the cemg version;
+* an analysis: its run's key, the channel, SNR, seed and noise seed, the analysis settings and the
+  analysis code;
+* a window set: its run's key, the channels, SNR, seed, noise seeds, the data-set settings and the code.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import sys
+import zipfile
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cemg.study.cache import ArtefactCache, content_key, file_sha256, write_atomic
+from cemg.study.sweep_spec import SweepSpec, SweepSpecError, load_spec
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+CRACK_CHANNEL = "mechanical.crack_level"   # the GearPair FMU's crack level (its table's header), %
+RETRIES = 2
+THREAD_ENV = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class SweepError(RuntimeError):
+    """A sweep whose tasks failed (after retries); finished artefacts are kept in the cache."""
+
+
+# ------------------------------------------------------------------------------------------ identities
+
+@lru_cache(maxsize=None)
+def _package_code_hash(package: str) -> str:
+    """SHA-256 of the Python sources of a cemg package (the "code version" of what it computes)."""
+    import importlib
+
+    root = Path(importlib.import_module(package).__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(root.glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def _code_version(*packages: str) -> dict:
+    from cemg import __version__
+
+    return {"cemg": __version__, **{p: _package_code_hash(p) for p in packages}}
+
+
+def fmu_identity(path: str | Path) -> str:
+    """SHA-256 of an FMU archive's members (names and contents) except the mesh stiffness tables in its
+    ``resources/`` (files that begin with the table format line): the binaries, model description and
+    other resources decide what the FMU computes; the one table a run reads is hashed on its own."""
+    from cemg.stiffness.table_file import FORMAT_LINE
+
+    st = Path(path).stat()
+    return _fmu_identity(str(path), st.st_size, st.st_mtime_ns, FORMAT_LINE.encode())
+
+
+@lru_cache(maxsize=64)
+def _fmu_identity(path: str, size: int, mtime_ns: int, table_magic: bytes) -> str:
+    h = hashlib.sha256()
+    with zipfile.ZipFile(path) as z:
+        for info in sorted(z.infolist(), key=lambda i: i.filename):
+            if info.is_dir():
+                continue
+            data = z.read(info)
+            if info.filename.startswith("resources/") and data.startswith(table_magic):
+                continue
+            h.update(info.filename.encode() + b"\0" + hashlib.sha256(data).digest())
+    return h.hexdigest()
+
+
+# ------------------------------------------------------------------------------------------- planning
+
+@dataclass
+class Point:
+    """One grid point: its values, labels, scenario text to run and the cache inputs of its run."""
+    index: int
+    values: dict
+    labels: dict
+    name: str
+    text: str
+    run_inputs: dict
+    run_key: str = ""
+    crack_percent: float | None = None
+
+
+def _slug(v) -> str:
+    return f"{v:g}".replace(".", "p").replace("-", "m") if isinstance(v, float) else str(v)
+
+
+def _point_name(values: dict, case) -> str:
+    parts = [case.name] if case is not None else []
+    parts += [f"{a.split('.', 1)[1]}{_slug(v)}" for a, v in values.items() if a.count(".") == 1]
+    return "_".join(parts) or "run"
+
+
+def _template_doc(spec: SweepSpec, values: dict):
+    """The scenario document of one point and its Case (None when the grid has no case axis)."""
+    from cemg.study.case import Case, CaseError, shipped_scenario
+
+    case_values = {a: v for a, v in values.items() if a in spec.case_axes}
+    if case_values:
+        if "gear_torque_Nm" in case_values:
+            case_values["load"] = None
+        try:
+            case = Case(template=spec.scenario, **case_values)
+            doc = case.scenario_doc(log=[CRACK_CHANNEL])
+        except CaseError as exc:
+            raise SweepSpecError(f"{spec.source}: grid point {values}: {exc}") from None
+        return doc, case
+    try:
+        return tomllib.loads(shipped_scenario(spec.scenario).read_text()), None
+    except CaseError as exc:
+        raise SweepSpecError(f"{spec.source}: sweep.scenario: {exc}") from None
+
+
+def _shared_table(spec_value: str, cache: ArtefactCache) -> tuple[str, str]:
+    """(the stiffness_table value to run with, the SHA-256 of the table's content). A shipped reference
+    table keeps its name (the FMU carries it); any other table is copied into the sweep cache
+    (``<cache>/tables/``, content-addressed), so every worker that sees the cache sees the table."""
+    from cemg.stiffness.table_file import REFERENCE_DIR, resolve_table
+
+    path = resolve_table(spec_value)
+    digest = file_sha256(path)
+    if path.parent.resolve() == REFERENCE_DIR.resolve():
+        return path.name, digest
+    dest = (cache.root / "tables" / f"tvms_{digest[:16]}.txt").resolve()
+    if not (dest.is_file() and file_sha256(dest) == digest):
+        write_atomic(dest, lambda p: shutil.copyfile(path, p))
+    return str(dest), digest
+
+
+def plan_points(spec: SweepSpec, cache: ArtefactCache) -> list[Point]:
+    """Every grid point's scenario, checked against its FMUs' model descriptions, and its run's cache key."""
+    import tomli_w
+    from cemg.cosim.cosim_master import resolve_fmu
+    from cemg.cosim.scenario import ScenarioError, parse_scenario, validate
+    from cemg.study.case import shipped_scenario
+    from cemg.stiffness.table_file import TableNotFoundError
+    from fmpy import read_model_description
+
+    base_dir = shipped_scenario(spec.scenario).parent   # relative FMU paths: from the template's folder
+    descriptions, identities = {}, {}
+    points = []
+    for i, values in enumerate(spec.points()):
+        doc, case = _template_doc(spec, values)
+        fmus = doc.get("fmus", {})
+        for axis in spec.parameter_axes:
+            alias, name = axis.split(".", 1)
+            if alias not in fmus:
+                raise SweepSpecError(f"{spec.source}: grid.{axis}: the scenario has no FMU {alias!r} "
+                                     f"(it has {sorted(fmus)})")
+            fmus[alias].setdefault("parameters", {})[name] = values[axis]
+        sim = doc.setdefault("simulation", {})
+        sim.update(spec.simulation)
+        sim.pop("output", None)
+        logged = doc.setdefault("log", {}).setdefault("variables", [])
+        logged += [q for q in [spec.angle_channel, *spec.channels.values()] if q not in logged]
+        labels = dict(case.labels()) if case is not None else {}
+        labels.update({a: v for a, v in values.items()})
+        doc["labels"] = labels
+        keyed = tomllib.loads(tomli_w.dumps(doc))   # a copy whose table values become content hashes
+        tables = {}
+        for alias, f in fmus.items():
+            value = f.get("parameters", {}).get("stiffness_table")
+            if isinstance(value, str):
+                try:
+                    f["parameters"]["stiffness_table"], tables[alias] = _shared_table(value, cache)
+                except TableNotFoundError as exc:
+                    raise SweepSpecError(f"{spec.source}: grid point {values}: fmus.{alias}.parameters."
+                                         f"stiffness_table: {exc}") from None
+                keyed["fmus"][alias]["parameters"]["stiffness_table"] = {"sha256": tables[alias]}
+        name = _point_name(values, case)
+        text = tomli_w.dumps(doc)
+        try:
+            sc = parse_scenario(text, source=f"{spec.source} point {name}", base_dir=base_dir)
+            for alias in sc.fmus:
+                if alias not in descriptions:
+                    path = resolve_fmu(sc, alias)
+                    descriptions[alias] = read_model_description(str(path))
+                    identities[alias] = fmu_identity(path)
+            validate(sc, descriptions)
+        except ScenarioError as exc:
+            raise SweepSpecError(f"{spec.source}: grid point {values}: {exc}") from None
+        run_inputs = {"artefact": "run", "scenario": tomli_w.dumps(keyed), "base_dir": str(base_dir),
+                      "fmus": {a: identities[a] for a in sc.fmus}, "tables": tables,
+                      "code": _code_version("cemg.cosim")}
+        p = Point(index=i, values=values, labels=labels, name=name, text=text, run_inputs=run_inputs,
+                  crack_percent=float(case.crack_percent) if case is not None else None)
+        p.run_key = content_key(run_inputs)
+        points.append(p)
+    return points
+
+
+def noise_seed(point: Point, channel: str, snr_db: float, seed: int) -> int:
+    """The seed of the noise of one analysis, drawn (numpy SeedSequence) from the seed index, the SNR, the
+    channel name and the grid point's values, so that every point, channel and SNR gets its own noise.
+    With the bare seed index every crack level would get the very same noise draw and a classifier could
+    learn the draw instead of the crack. The data set's windows use the same seed, so a window row is the
+    very noisy signal its features were computed from."""
+    snr_code = int(round(snr_db * 100)) % 2 ** 32 if math.isfinite(snr_db) else 2 ** 32 - 1
+    digest = hashlib.sha256(content_key({"point": point.values, "channel": channel}).encode()).digest()
+    words = [int.from_bytes(digest[i:i + 4], "little") for i in range(0, 16, 4)]
+    return int(np.random.SeedSequence([int(seed), snr_code, *words]).generate_state(1)[0])
+
+
+@dataclass
+class Task:
+    """One analysis (or one window set, ``kind = "windows"``) of the plan."""
+    kind: str
+    point: Point
+    snr_db: float
+    seed: int
+    channel: str | None      # None for a window set (all channels)
+    inputs: dict = field(default_factory=dict)
+
+
+def plan_tasks(spec: SweepSpec, points: list[Point]) -> list[Task]:
+    tasks = []
+    for p in points:
+        for snr in spec.snrs_db:
+            # the noise-free baseline (+inf dB) is deterministic: one seed is enough
+            for seed in (spec.seeds if math.isfinite(snr) else spec.seeds[:1]):
+                for name, col in spec.channels.items():
+                    inputs = {"artefact": "features", "run": p.run_key, "channel": name, "column": col,
+                              "snr_db": snr, "seed": seed, "noise_seed": noise_seed(p, name, snr, seed),
+                              "analysis": spec.analysis_settings(), "labels": p.labels,
+                              "code": _code_version("cemg.analysis", "cemg.study.sweep")}
+                    tasks.append(Task("features", p, snr, seed, name, inputs))
+                if spec.dataset is not None:
+                    inputs = {"artefact": "windows", "run": p.run_key, "channels": spec.channels,
+                              "angle_channel": spec.angle_channel, "snr_db": snr, "seed": seed,
+                              "noise_seeds": {n: noise_seed(p, n, snr, seed) for n in spec.channels},
+                              "dataset": {k: spec.dataset[k] for k in ("points_per_rev", "max_revolutions")},
+                              "labels": p.labels, "code": _code_version("cemg.analysis", "cemg.study.dataset")}
+                    tasks.append(Task("windows", p, snr, seed, None, inputs))
+    return tasks
+
+
+# ------------------------------------------------------------------------------------ tasks (workers)
+
+def simulate_task(cache_root: str, stem: str, text: str, run_inputs: dict) -> dict:
+    """Run one point's scenario into the cache (reused when there); returns its path and whether it ran."""
+    from cemg.cosim.cosim_master import run_scenario
+    from cemg.cosim.scenario import parse_scenario
+
+    def write(tmp: Path):
+        sc = parse_scenario(text, source=f"{stem}.toml", base_dir=run_inputs["base_dir"])
+        run_scenario(sc, output=tmp, progress=False)
+
+    path, computed = ArtefactCache(cache_root).ensure("runs", stem, ".parquet", run_inputs, write)
+    return {"path": str(path), "computed": computed}
+
+
+def _columns_of(run_path: str, columns: list) -> tuple:
+    from cemg.cosim.results import read_metadata, read_results
+
+    have = set(read_metadata(run_path)["columns"])
+    return read_results(run_path, columns=[c for c in dict.fromkeys(columns) if c in have])
+
+
+def analyse_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_percent) -> dict:
+    """One (point, channel, SNR, seed): noise -> VMD -> TSA -> LE, CD, indicators
+    (:func:`cemg.analysis.pipeline.analyse_signal`), one CSV table with the labels and settings as columns."""
+    def write(tmp: Path):
+        from cemg.analysis.pipeline import analyse_signal
+        from cemg.analysis.sampling import sampling_rate
+        from cemg.study.run_analysis import mesh_order_of
+
+        a = inputs["analysis"]
+        col, angle = inputs["column"], a["angle_channel"]
+        df, meta = _columns_of(run["path"], [col, angle, CRACK_CHANNEL])
+        for c in (col, angle):
+            if c not in df:
+                raise ValueError(f"{run['path']}: channel {c!r} was not logged")
+        if crack_percent is not None and CRACK_CHANNEL in df:
+            crack_fmu = float(df[CRACK_CHANNEL].iloc[0])   # what the FMU simulated, not what the label says
+            if abs(crack_fmu - crack_percent) > 1e-9:
+                raise ValueError(f"{run['path']}: the GearPair FMU simulated a {crack_fmu:g} % crack (its "
+                                 f"table's header) but the case is labelled {crack_percent:g} %")
+        order = a["mesh_order"] if a["mesh_order"] is not None else mesh_order_of(meta, angle.split(".")[0])
+        snr = inputs["snr_db"]
+        table = analyse_signal(df[col].to_numpy(), sampling_rate(df["time"].to_numpy()), df[angle].to_numpy(),
+                               snr_db=snr if math.isfinite(snr) else None, seed=inputs["noise_seed"],
+                               K=a["K"], vmd_options=a["vmd_options"], points_per_rev=a["points_per_rev"],
+                               channel=inputs["channel"], mesh_order=order)
+        table["snr_db"] = snr   # +inf: the noise-free baseline
+        table["noise_seed"] = table["seed"]
+        table["seed"] = int(inputs["seed"])   # the sweep's seed index; the noise itself comes from noise_seed
+        table.insert(0, "signal", col)
+        for k, v in reversed(list(inputs["labels"].items())):
+            table.insert(0, k, v)
+        table["run_key"] = inputs["run"][:16]
+        table.to_csv(tmp, index=False)
+
+    path, computed = ArtefactCache(cache_root).ensure("features", stem, ".csv", inputs, write)
+    return {"path": str(path), "computed": computed}
+
+
+def windows_task(cache_root: str, stem: str, run: dict, inputs: dict) -> dict:
+    from cemg.study.dataset import write_windows
+
+    path, computed = ArtefactCache(cache_root).ensure(
+        "windows", stem, ".parquet", inputs, lambda tmp: write_windows(tmp, run["path"], inputs))
+    return {"path": str(path), "computed": computed}
+
+
+# ------------------------------------------------------------------------------------------ execution
+
+@dataclass
+class SweepResult:
+    output_dir: Path
+    features: pd.DataFrame
+    runs: dict                 # point index -> run path
+    points: list
+    counts: dict               # artefact kind -> {"computed": n, "reused": n}
+    written: dict = field(default_factory=dict)
+
+
+def _client(scheduler: str | None, workers: int | None):
+    """A dask.distributed Client: of the cluster at ``scheduler``, or of an embedded LocalCluster of
+    ``workers`` processes with one thread each (the processes are what uses the cores; each numerical
+    library is held to one thread so that N processes use N cores)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"no Dask scheduler reachable at {scheduler} ({exc})") from None
+    for var in THREAD_ENV:
+        os.environ.setdefault(var, "1")
+    n = workers or min(2, os.cpu_count() or 1)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           host="127.0.0.1", silence_logs=40)
+    return Client(cluster)
+
+
+def _stem(task: Task) -> str:
+    what = task.channel if task.kind == "features" else "windows"
+    return f"{task.point.name}_{what}_snr{task.snr_db:+g}_seed{task.seed}"
+
+
+def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, workers: int | None = None,
+            progress: bool = True):
+    """Plan the sweep and run its tasks on Dask; returns (points, tasks, run results, task results, counts)."""
+    from distributed import as_completed
+    from tqdm.auto import tqdm
+
+    cache = ArtefactCache(cache_root)
+    cache.root.mkdir(parents=True, exist_ok=True)
+    points = plan_points(spec, cache)
+    tasks = plan_tasks(spec, points)
+    root = str(cache.root.resolve())
+    client = _client(scheduler, workers)
+    try:
+        sims = [client.submit(simulate_task, root, p.name, p.text, p.run_inputs, key=f"simulate-{p.run_key[:16]}",
+                              retries=RETRIES, pure=False) for p in points]
+        futs = []
+        for t in tasks:
+            run = sims[t.point.index]
+            key = f"{t.kind}-{content_key(t.inputs)[:16]}"
+            if t.kind == "features":
+                futs.append(client.submit(analyse_task, root, _stem(t), run, t.inputs, t.point.crack_percent,
+                                          key=key, retries=RETRIES, pure=False))
+            else:
+                futs.append(client.submit(windows_task, root, _stem(t), run, t.inputs, key=key, retries=RETRIES,
+                                          pure=False))
+        label = {f.key: n for f, n in zip(sims, (p.name for p in points))}
+        label.update({f.key: _stem(t) for f, t in zip(futs, tasks)})
+        errors = []
+        with tqdm(total=len(sims) + len(futs), desc="sweep", disable=not progress, unit="task") as bar:
+            for fut in as_completed(sims + futs):
+                if fut.status == "error":
+                    errors.append(f"{label[fut.key]}: {fut.exception()}")
+                bar.update(1)
+        done = [f for f in sims + futs if f.status == "finished"]
+        results = dict(zip((f.key for f in done), client.gather(done)))
+    finally:
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    if errors:
+        raise SweepError(f"{len(errors)} of {len(sims) + len(futs)} task(s) failed (upstream failures "
+                         f"included); rerun to retry them. First: {errors[0]}")
+    run_results = [results[f.key] for f in sims]
+    task_results = [results[f.key] for f in futs]
+    counts = {}
+    for kind, res in [("runs", r) for r in run_results] + [(t.kind, r) for t, r in zip(tasks, task_results)]:
+        c = counts.setdefault(kind, {"computed": 0, "reused": 0})
+        c["computed" if res["computed"] else "reused"] += 1
+    return points, tasks, run_results, task_results, counts
+
+
+def collect_features(tasks: list[Task], task_results: list[dict]) -> pd.DataFrame:
+    """The feature rows of every analysis, in plan order, as one table."""
+    tables = [pd.read_csv(r["path"]) for t, r in zip(tasks, task_results) if t.kind == "features"]
+    return pd.concat(tables, ignore_index=True)
+
+
+def run_sweep(spec: SweepSpec | str | Path, *, output_dir: str | Path | None = None,
+              cache_dir: str | Path | None = None, scheduler: str | None = None, workers: int | None = None,
+              progress: bool = True, report: bool = True) -> SweepResult:
+    """Run (or resume) a sweep: the artefacts in the cache (default: the output folder), and in the output
+    folder ``features.parquet`` (every feature row with its labels and settings), ``dataset.parquet``
+    (when the spec has a [dataset]), ``report.md`` and ``figures/``."""
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    out = Path(output_dir or spec.output_dir or "sweep_output")
+    out.mkdir(parents=True, exist_ok=True)
+    cache_root = Path(cache_dir) if cache_dir is not None else out
+    points, tasks, run_results, task_results, counts = execute(spec, cache_root, scheduler=scheduler,
+                                                               workers=workers, progress=progress)
+    features = collect_features(tasks, task_results)
+    write_atomic(out / "features.parquet", lambda p: features.to_parquet(p, index=False))
+    res = SweepResult(out, features, {p.index: Path(r["path"]) for p, r in zip(points, run_results)}, points,
+                      counts, {"features": out / "features.parquet"})
+    if spec.dataset is not None:
+        from cemg.study.dataset import write_dataset
+
+        paths = [r["path"] for t, r in zip(tasks, task_results) if t.kind == "windows"]
+        res.written["dataset"] = write_dataset(out / "dataset.parquet", paths, spec.dataset)
+    if report:
+        from cemg.study.sweep_report import write_sweep_report
+
+        res.written.update(write_sweep_report(spec, res))
+    return res
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    p = argparse.ArgumentParser(prog="cemg sweep", description="Run a sweep spec on Dask (see docs/sweeps.md).")
+    p.add_argument("spec", help="a sweep spec .toml file, or the name of a shipped sweep (e.g. reference)")
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, tcp://host:port "
+                                                     "(default: an embedded LocalCluster)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes of the embedded cluster "
+                                                             "(default: min(2, cores))")
+    p.add_argument("-o", "--output-dir", default=None, help="output folder (default: the spec's [output] dir, "
+                                                            "else sweep_output)")
+    p.add_argument("--cache", default=None, help="cache folder shared by the workers (default: the output folder)")
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    if a.workers is not None and a.workers < 1:
+        p.error(f"--workers = {a.workers} must be >= 1")
+    if a.scheduler and a.workers is not None:
+        p.error("--workers sets the embedded cluster; with --scheduler the cluster's own workers run the tasks")
+    from cemg.cosim.scenario import ScenarioError
+    from cemg.fmus.builder import FMUBuildError
+
+    try:
+        res = run_sweep(a.spec, output_dir=a.output_dir, cache_dir=a.cache, scheduler=a.scheduler,
+                        workers=a.workers, progress=not a.no_progress)
+    except (SweepSpecError, SweepError, ScenarioError, FMUBuildError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    counts = ", ".join(f"{k}: {v['computed']} computed, {v['reused']} reused" for k, v in res.counts.items())
+    print(f"sweep written to {res.output_dir} ({counts}); report {res.written.get('report')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""The report of a sweep (``report.md`` and ``figures/``).
+
+A sweep over crack level and load preset only (the reference study's grid) gets the study report of
+:mod:`cemg.study.report` (the seed paper's figures and conclusions); any other grid gets a generic report:
+what was swept, what the cache computed and reused, and the mean and standard deviation over the noise seeds
+of the chaotic features (LE, CD) of every mode per grid point, channel and SNR, as a table and a figure.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+
+STUDY_AXES = {"crack_percent", "load"}
+
+
+def study_view(res) -> tuple[pd.DataFrame, dict]:
+    """The sweep's features and runs as :mod:`cemg.study.report` reads them: a ``crack_pct`` column, and
+    the runs keyed by (crack level, load)."""
+    features = res.features.rename(columns={"crack_percent": "crack_pct"})
+    runs = {(p.values.get("crack_percent", p.labels.get("crack_percent")), p.labels["load"]): res.runs[p.index]
+            for p in res.points}
+    return features, runs
+
+
+def write_sweep_report(spec, res) -> dict:
+    out = Path(res.output_dir)
+    if set(spec.grid) <= STUDY_AXES and "crack_percent" in spec.grid:
+        from cemg.study import report as study_report
+
+        features, runs = study_view(res)
+        cfg = SimpleNamespace(loads=tuple(sorted({l for _, l in runs})), cracks=tuple(spec.grid["crack_percent"]),
+                              snrs_db=spec.snrs_db, channels=spec.channels, seeds=spec.seeds, K=spec.K,
+                              vmd_options=spec.vmd_options, points_per_rev=spec.points_per_rev)
+        return study_report.write_all(features, runs, cfg, out)
+    return _generic_report(spec, res, out)
+
+
+def _generic_report(spec, res, out: Path) -> dict:
+    from cemg.study.report import snr_label
+
+    axes = list(spec.grid)
+    f = res.features
+    stats = f.groupby([*axes, "channel", "snr_db", "mode"], sort=False)[["le_per_rev", "cd"]].agg(["mean", "std"])
+    stats.columns = [f"{a}_{b}" for a, b in stats.columns]
+    stats = stats.reset_index()
+    stats.to_csv(out / "summary.csv", index=False)
+    figs = out / "figures"
+    figs.mkdir(exist_ok=True)
+    fig_path = _fig_points(stats, axes, figs / "chaotic_features_by_point.png")
+    counts = "; ".join(f"{k}: {v['computed']} computed, {v['reused']} reused" for k, v in res.counts.items())
+    lines = [f"# Sweep of {spec.source}", "",
+             f"Template `{spec.scenario}`; grid {', '.join(f'`{a}` = {spec.grid[a]}' for a in axes)} "
+             f"({len(res.points)} points); SNR {', '.join(snr_label(s) for s in spec.snrs_db)}; noise seeds "
+             f"{list(spec.seeds)}; channels {', '.join(f'{k} (`{v}`)' for k, v in spec.channels.items())}; "
+             f"VMD K = {spec.K}; TSA {spec.points_per_rev} points per revolution.", "",
+             f"Cache: {counts}.", "",
+             "## Chaotic features per grid point (mean and sd over the seeds)", "",
+             f"![chaotic features]({fig_path.relative_to(out).as_posix()})", "",
+             "`features.parquet` holds every feature of every mode with its labels and settings; "
+             "`summary.csv` the table below.", ""]
+    cols = [*axes, "channel", "snr_db", "mode", "le_per_rev_mean", "le_per_rev_std", "cd_mean", "cd_std"]
+    lines += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in stats[cols].iterrows():
+        lines.append("| " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r) + " |")
+    if "dataset" in res.written:
+        lines += ["", "`dataset.parquet`: one pinion revolution per row, channels as arrays, split by recording."]
+    report = out / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return {"report": report, "summary": stats, "figures": {"points": fig_path}}
+
+
+def _fig_points(stats: pd.DataFrame, axes: list, path: Path) -> Path:
+    from cemg.study.report import _plt, snr_label
+
+    plt = _plt()
+    keys = stats[axes].astype(str).agg(", ".join, axis=1)
+    stats = stats.assign(point=keys)
+    groups = list(stats.groupby(["channel", "snr_db"], sort=True))
+    fig, ax = plt.subplots(len(groups), 2, figsize=(11, 2.8 * len(groups)), squeeze=False)
+    for i, ((ch, snr), g) in enumerate(groups):
+        points = list(dict.fromkeys(g["point"]))
+        modes = sorted(g["mode"].unique())
+        width = 0.8 / max(len(modes), 1)
+        for j, feat in enumerate(("le_per_rev", "cd")):
+            for m in modes:
+                gm = g[g["mode"] == m].set_index("point").reindex(points)
+                ax[i][j].bar(np.arange(len(points)) + (m - (len(modes) - 1) / 2) * width, gm[f"{feat}_mean"], width,
+                             yerr=gm[f"{feat}_std"].fillna(0), capsize=2, label=f"IMF{m + 1}")
+            ax[i][j].set_xticks(np.arange(len(points)), points, rotation=30, fontsize=6, ha="right")
+            ax[i][j].set_title(f"{feat}, {ch}, SNR {snr_label(snr)}", fontsize=8)
+    ax[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -1,0 +1,224 @@
+"""The sweep specification (a TOML file, format in ``docs/sweeps.md``) and its grid of points.
+
+    [sweep]                       # scenario: a shipped scenario by name, or a path (relative to the spec)
+    scenario = "default"
+    [simulation]                  # optional: overrides the template's [simulation] keys
+    duration_s = 0.2
+    [grid]                        # axes; the points are their Cartesian product, in the order given
+    crack_percent = [0, 30, 60]   # a Case knob (cemg.study.case.Case): crack_percent, crack_start, load,
+    load = ["25lb", "50lb"]       #   gear_torque_Nm, V_ll_V, f_s_Hz
+    "electrical.V_ll" = [380.0, 400.0]   # or any FMU parameter by qualified name alias.parameter
+    [noise]
+    snr_db = [-10, 10]            # dB; "inf" (a string) or inf: the noise-free baseline (one seed)
+    seeds = 2                     # a count (0 .. n-1) or a list of distinct integers
+    [analysis]
+    channels = ["mechanical.y_p", "electrical.i_as"]   # logged variables, or a table name = variable
+    vmd_K = 5
+    [dataset]                     # optional: labelled signal windows (one pinion revolution per row)
+    enabled = true
+    [output]
+    dir = "sweep_output"          # relative to the working directory; cache = <dir> unless given
+
+Every mistake is reported once by :class:`SweepSpecError`, naming the file, the key and what is allowed.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
+CASE_AXES = ("crack_percent", "crack_start", "load", "gear_torque_Nm", "V_ll_V", "f_s_Hz")
+TOP_KEYS = {"sweep", "simulation", "grid", "noise", "analysis", "dataset", "output"}
+ANALYSIS_KEYS = {"channels", "vmd_K", "vmd_options", "points_per_rev", "angle_channel", "mesh_order"}
+DATASET_KEYS = {"enabled", "points_per_rev", "test_fraction", "split_seed", "max_revolutions"}
+
+
+class SweepSpecError(ValueError):
+    """A sweep spec with a missing, unknown or out-of-range key; the message names the file and the key."""
+
+
+@dataclass
+class SweepSpec:
+    source: str                      # the spec file (or "<string>")
+    scenario: str                    # the template: shipped name or path
+    grid: dict                       # axis -> list of values (insertion order = point order)
+    snrs_db: tuple = (-10.0, 10.0)
+    seeds: tuple = (0,)
+    channels: dict = field(default_factory=dict)   # name -> logged variable
+    K: int = 5
+    vmd_options: dict | None = None
+    points_per_rev: int = 4000       # TSA points per pinion revolution
+    angle_channel: str = "mechanical.theta_p"
+    mesh_order: int | None = None    # None: the run's own Z_p
+    simulation: dict = field(default_factory=dict)
+    dataset: dict | None = None      # None: no data set; else the [dataset] settings with defaults
+    output_dir: Path | None = None
+
+    def points(self) -> list[dict]:
+        """The grid points: one dict axis -> value per point (Cartesian product, the last axis fastest)."""
+        axes = list(self.grid)
+        return [dict(zip(axes, values)) for values in itertools.product(*(self.grid[a] for a in axes))]
+
+    @property
+    def case_axes(self) -> list[str]:
+        return [a for a in self.grid if a in CASE_AXES]
+
+    @property
+    def parameter_axes(self) -> list[str]:
+        return [a for a in self.grid if a not in CASE_AXES]
+
+    def analysis_settings(self) -> dict:
+        """What an analysis depends on besides its signal (part of its cache key)."""
+        return {"K": self.K, "vmd_options": self.vmd_options, "points_per_rev": self.points_per_rev,
+                "angle_channel": self.angle_channel, "mesh_order": self.mesh_order}
+
+
+def shipped_sweep(name_or_path: str | Path) -> Path:
+    """A shipped sweep spec by name (``"reference"``) or a path."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.parent != Path("."):
+        if not p.is_file():
+            raise SweepSpecError(f"sweep spec {p} does not exist")
+        return p
+    path = SWEEP_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        names = sorted(f.stem for f in SWEEP_DIR.glob("*.toml"))
+        raise SweepSpecError(f"no shipped sweep {str(name_or_path)!r}; shipped: {names}, or give a path to a .toml file")
+    return path
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    path = shipped_sweep(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepSpecError(f"{path}: not valid TOML ({exc})") from None
+    return parse_spec(doc, source=str(path), base_dir=path.parent)
+
+
+def _snr(v, err):
+    if isinstance(v, str) and v.strip().lower() in ("inf", "+inf"):
+        return math.inf
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or v == -math.inf:
+        raise err("noise.snr_db", f"value {v!r} must be a finite number of dB, or \"inf\" for the noise-free baseline")
+    return float(v)
+
+
+def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") -> SweepSpec:
+    """Check a sweep spec (a parsed TOML document) and return it; relative paths from ``base_dir``."""
+    def err(key, msg):
+        return SweepSpecError(f"{source}: {key} {msg}")
+
+    def table(name, allowed=None, required=False):
+        t = doc.get(name, {})
+        if name not in doc and required:
+            raise err(f"[{name}]", "is missing")
+        if not isinstance(t, dict):
+            raise err(f"[{name}]", "must be a table")
+        if allowed is not None and set(t) - allowed:
+            raise err(f"[{name}]", f"has unknown key(s) {sorted(set(t) - allowed)}; allowed {sorted(allowed)}")
+        return t
+
+    unknown = set(doc) - TOP_KEYS
+    if unknown:
+        raise err("top level", f"has unknown table(s) {sorted(unknown)}; allowed {sorted(TOP_KEYS)}")
+    sweep = table("sweep", {"scenario", "description"}, required=True)
+    scenario = sweep.get("scenario")
+    if not isinstance(scenario, str) or not scenario:
+        raise err("sweep.scenario", "must be a shipped scenario name or a path to a scenario .toml file")
+    if scenario.endswith(".toml") or "/" in scenario:
+        p = Path(scenario)
+        scenario = str(p if p.is_absolute() else Path(base_dir) / p)
+        if not Path(scenario).is_file():
+            raise err("sweep.scenario", f"= {sweep['scenario']!r}: no such file {scenario}")
+
+    grid = table("grid", required=True)
+    if not grid:
+        raise err("[grid]", "needs at least one axis (a Case knob or an FMU parameter alias.name)")
+    for axis, values in grid.items():
+        if axis not in CASE_AXES and axis.count(".") != 1:
+            raise err(f"grid.{axis}", f"is neither a case axis ({', '.join(CASE_AXES)}) nor a qualified FMU "
+                                      "parameter alias.name")
+        if not isinstance(values, list) or not values:
+            raise err(f"grid.{axis}", "must be a non-empty list of values")
+        if any(isinstance(v, (dict, list)) for v in values):
+            raise err(f"grid.{axis}", "values must be numbers, strings or booleans")
+        if len({repr(v) for v in values}) != len(values):
+            raise err(f"grid.{axis}", f"= {values} repeats a value")
+    if "load" in grid and "gear_torque_Nm" in grid:
+        raise err("grid", "gives both load and gear_torque_Nm; a case has one or the other")
+
+    noise = table("noise", {"snr_db", "seeds"})
+    snrs = noise.get("snr_db", [-10.0, 10.0])
+    if not isinstance(snrs, list) or not snrs:
+        raise err("noise.snr_db", "must be a non-empty list of dB values")
+    snrs = tuple(_snr(v, err) for v in snrs)
+    if len(set(snrs)) != len(snrs):
+        raise err("noise.snr_db", f"= {list(snrs)} repeats a value")
+    seeds = noise.get("seeds", 1)
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise err("noise.seeds", f"= {seeds} must be >= 1 (a count) or a list of distinct integers")
+        seeds = tuple(range(seeds))
+    elif isinstance(seeds, list) and seeds and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
+                                                    for s in seeds) and len(set(seeds)) == len(seeds):
+        seeds = tuple(seeds)
+    else:
+        raise err("noise.seeds", f"= {seeds!r} must be a count >= 1 or a non-empty list of distinct integers >= 0")
+
+    ana = table("analysis", ANALYSIS_KEYS, required=True)
+    channels = ana.get("channels")
+    if isinstance(channels, list) and channels and all(isinstance(c, str) for c in channels):
+        channels = {c: c for c in channels}
+    if not isinstance(channels, dict) or not channels or not all(isinstance(v, str) for v in channels.values()):
+        raise err("analysis.channels", "must be a non-empty list of logged variables alias.name, or a table "
+                                       "name = \"alias.name\"")
+    for name, col in channels.items():
+        if col.count(".") != 1:
+            raise err(f"analysis.channels", f"entry {col!r} must be a qualified variable alias.name")
+    K = ana.get("vmd_K", 5)
+    if isinstance(K, bool) or not isinstance(K, int) or not 1 <= K <= 20:
+        raise err("analysis.vmd_K", f"= {K!r} must be an integer in 1..20")
+    ppr = ana.get("points_per_rev", 4000)
+    if isinstance(ppr, bool) or not isinstance(ppr, int) or ppr < 8:
+        raise err("analysis.points_per_rev", f"= {ppr!r} must be an integer >= 8")
+    vmd_options = ana.get("vmd_options")
+    if vmd_options is not None and not isinstance(vmd_options, dict):
+        raise err("analysis.vmd_options", "must be a table of VMD settings")
+    angle = ana.get("angle_channel", "mechanical.theta_p")
+    if not isinstance(angle, str) or angle.count(".") != 1:
+        raise err("analysis.angle_channel", f"= {angle!r} must be a qualified variable alias.name (rad)")
+    mesh_order = ana.get("mesh_order")
+    if mesh_order is not None and (isinstance(mesh_order, bool) or not isinstance(mesh_order, int) or mesh_order < 1):
+        raise err("analysis.mesh_order", f"= {mesh_order!r} must be a positive integer (teeth on the averaged shaft)")
+
+    sim = table("simulation")
+    ds = table("dataset", DATASET_KEYS)
+    dataset = None
+    if ds.get("enabled", "dataset" in doc):
+        dataset = {"points_per_rev": ds.get("points_per_rev", 1024), "test_fraction": ds.get("test_fraction", 0.25),
+                   "split_seed": ds.get("split_seed", 0), "max_revolutions": ds.get("max_revolutions")}
+        if isinstance(dataset["points_per_rev"], bool) or not isinstance(dataset["points_per_rev"], int) \
+                or dataset["points_per_rev"] < 8:
+            raise err("dataset.points_per_rev", f"= {dataset['points_per_rev']!r} must be an integer >= 8")
+        tf = dataset["test_fraction"]
+        if isinstance(tf, bool) or not isinstance(tf, (int, float)) or not 0.0 <= tf < 1.0:
+            raise err("dataset.test_fraction", f"= {tf!r} must be a number in [0, 1)")
+        if isinstance(dataset["split_seed"], bool) or not isinstance(dataset["split_seed"], int):
+            raise err("dataset.split_seed", f"= {dataset['split_seed']!r} must be an integer")
+        mr = dataset["max_revolutions"]
+        if mr is not None and (isinstance(mr, bool) or not isinstance(mr, int) or mr < 1):
+            raise err("dataset.max_revolutions", f"= {mr!r} must be a positive integer")
+    out = table("output", {"dir"})
+    output_dir = Path(out["dir"]) if "dir" in out else None
+    return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()}, snrs_db=snrs,
+                     seeds=seeds, channels=dict(channels), K=K, vmd_options=vmd_options, points_per_rev=ppr,
+                     angle_channel=angle, mesh_order=mesh_order, simulation=dict(sim), dataset=dataset,
+                     output_dir=output_dir)
