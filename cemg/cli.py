@@ -5,6 +5,7 @@
     cemg simulate SCENARIO   run one scenario file
     cemg stiffness           write the mesh stiffness tables (and the stiffness figure)
     cemg study               the reference study: 8 cases x 2 SNR x 2 channels x seeds
+    cemg sweep SPEC.toml [--scheduler tcp://host:port] [--workers N]   a sweep spec, on Dask
 """
 from __future__ import annotations
 
@@ -50,7 +51,13 @@ def _study(argv) -> int:
     return study_main(argv)
 
 
-PASS_THROUGH = {"stiffness": _stiffness, "study": _study}  # sub-commands with their own argument parser
+def _sweep(argv) -> int:
+    from cemg.study.sweep import main as sweep_main
+
+    return sweep_main(argv)
+
+
+PASS_THROUGH = {"stiffness": _stiffness, "study": _study, "sweep": _sweep}  # sub-commands with their own argument parser
 
 
 def main(argv=None) -> int:
@@ -75,6 +82,7 @@ def main(argv=None) -> int:
     s.set_defaults(func=_simulate)
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
     sub.add_parser("study", help="the reference study (see cemg study --help)")
+    sub.add_parser("sweep", help="a sweep spec on Dask: grid, noise, channels, data set (see cemg sweep --help)")
     args = p.parse_args(argv)
     from cemg.fmus.builder import FMUBuildError
     from cemg.cosim.scenario import ScenarioError

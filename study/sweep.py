@@ -342,6 +342,7 @@ class SweepResult:
     runs: dict                 # point index -> run path
     points: list
     counts: dict               # artefact kind -> {"computed": n, "reused": n}
+    artefacts: dict            # artefact kind -> the cached files this sweep used, in plan order
     written: dict = field(default_factory=dict)
 
 
@@ -369,33 +370,27 @@ def _stem(task: Task) -> str:
     return f"{task.point.name}_{what}_snr{task.snr_db:+g}_seed{task.seed}"
 
 
-def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, workers: int | None = None,
-            progress: bool = True):
-    """Plan the sweep and run its tasks on Dask; returns (points, tasks, run results, task results, counts)."""
+def _submit_args(root: str, t: Task) -> tuple:
+    """(function, arguments after the run's result) of a task."""
+    if t.kind == "features":
+        return analyse_task, (root, _stem(t), t.inputs, t.point.crack_percent)
+    return windows_task, (root, _stem(t), t.inputs)
+
+
+def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress) -> tuple:
     from distributed import as_completed
     from tqdm.auto import tqdm
 
-    cache = ArtefactCache(cache_root)
-    cache.root.mkdir(parents=True, exist_ok=True)
-    points = plan_points(spec, cache)
-    tasks = plan_tasks(spec, points)
-    root = str(cache.root.resolve())
     client = _client(scheduler, workers)
     try:
         sims = [client.submit(simulate_task, root, p.name, p.text, p.run_inputs, key=f"simulate-{p.run_key[:16]}",
                               retries=RETRIES, pure=False) for p in points]
         futs = []
         for t in tasks:
-            run = sims[t.point.index]
-            key = f"{t.kind}-{content_key(t.inputs)[:16]}"
-            if t.kind == "features":
-                futs.append(client.submit(analyse_task, root, _stem(t), run, t.inputs, t.point.crack_percent,
-                                          key=key, retries=RETRIES, pure=False))
-            else:
-                futs.append(client.submit(windows_task, root, _stem(t), run, t.inputs, key=key, retries=RETRIES,
-                                          pure=False))
-        label = {f.key: n for f, n in zip(sims, (p.name for p in points))}
-        label.update({f.key: _stem(t) for f, t in zip(futs, tasks)})
+            fn, (root_, stem, *rest) = _submit_args(root, t)
+            futs.append(client.submit(fn, root_, stem, sims[t.point.index], *rest,
+                                      key=f"{t.kind}-{content_key(t.inputs)[:16]}", retries=RETRIES, pure=False))
+        label = {f.key: n for f, n in zip(sims + futs, [p.name for p in points] + [_stem(t) for t in tasks])}
         errors = []
         with tqdm(total=len(sims) + len(futs), desc="sweep", disable=not progress, unit="task") as bar:
             for fut in as_completed(sims + futs):
@@ -409,11 +404,63 @@ def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, 
         client.close()
         if cluster is not None:
             cluster.close()
+    return [results.get(f.key) for f in sims], [results.get(f.key) for f in futs], errors
+
+
+def _run_pool(root: str, points: list, tasks: list, workers, progress) -> tuple:
+    """The same tasks on a plain ``concurrent.futures`` process pool (the reference the bench compares Dask
+    with): the analyses of a run are submitted as soon as its simulation is done."""
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from tqdm.auto import tqdm
+
+    for var in THREAD_ENV:
+        os.environ.setdefault(var, "1")
+    by_point = {}
+    for i, t in enumerate(tasks):
+        by_point.setdefault(t.point.index, []).append(i)
+    run_results, task_results, errors = [None] * len(points), [None] * len(tasks), []
+    with ProcessPoolExecutor(max_workers=workers or min(2, os.cpu_count() or 1)) as pool, \
+            tqdm(total=len(points) + len(tasks), desc="sweep", disable=not progress, unit="task") as bar:
+        pending = {pool.submit(simulate_task, root, p.name, p.text, p.run_inputs): ("run", p.index) for p in points}
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                kind, i = pending.pop(fut)
+                bar.update(1)
+                try:
+                    res = fut.result()
+                except Exception as exc:
+                    errors.append(f"{points[i].name if kind == 'run' else _stem(tasks[i])}: {exc}")
+                    continue
+                if kind == "task":
+                    task_results[i] = res
+                    continue
+                run_results[i] = res
+                for j in by_point.get(i, []):
+                    fn, (root_, stem, *rest) = _submit_args(root, tasks[j])
+                    pending[pool.submit(fn, root_, stem, res, *rest)] = ("task", j)
+    return run_results, task_results, errors
+
+
+def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, workers: int | None = None,
+            progress: bool = True, backend: str = "dask"):
+    """Plan the sweep and run its tasks (``backend``: ``"dask"``, or ``"pool"``, a plain process pool, for
+    comparison); returns (points, tasks, run results, task results, counts)."""
+    if backend not in ("dask", "pool"):
+        raise ValueError(f"execute: backend = {backend!r}; allowed 'dask', 'pool'")
+    cache = ArtefactCache(cache_root)
+    cache.root.mkdir(parents=True, exist_ok=True)
+    points = plan_points(spec, cache)
+    tasks = plan_tasks(spec, points)
+    root = str(cache.root.resolve())
+    if backend == "dask":
+        run_results, task_results, errors = _run_dask(root, points, tasks, scheduler, workers, progress)
+    else:
+        run_results, task_results, errors = _run_pool(root, points, tasks, workers, progress)
     if errors:
-        raise SweepError(f"{len(errors)} of {len(sims) + len(futs)} task(s) failed (upstream failures "
+        raise SweepError(f"{len(errors)} of {len(points) + len(tasks)} task(s) failed (upstream failures "
                          f"included); rerun to retry them. First: {errors[0]}")
-    run_results = [results[f.key] for f in sims]
-    task_results = [results[f.key] for f in futs]
     counts = {}
     for kind, res in [("runs", r) for r in run_results] + [(t.kind, r) for t, r in zip(tasks, task_results)]:
         c = counts.setdefault(kind, {"computed": 0, "reused": 0})
@@ -429,7 +476,7 @@ def collect_features(tasks: list[Task], task_results: list[dict]) -> pd.DataFram
 
 def run_sweep(spec: SweepSpec | str | Path, *, output_dir: str | Path | None = None,
               cache_dir: str | Path | None = None, scheduler: str | None = None, workers: int | None = None,
-              progress: bool = True, report: bool = True) -> SweepResult:
+              progress: bool = True, report: bool = True, backend: str = "dask") -> SweepResult:
     """Run (or resume) a sweep: the artefacts in the cache (default: the output folder), and in the output
     folder ``features.parquet`` (every feature row with its labels and settings), ``dataset.parquet``
     (when the spec has a [dataset]), ``report.md`` and ``figures/``."""
@@ -439,11 +486,14 @@ def run_sweep(spec: SweepSpec | str | Path, *, output_dir: str | Path | None = N
     out.mkdir(parents=True, exist_ok=True)
     cache_root = Path(cache_dir) if cache_dir is not None else out
     points, tasks, run_results, task_results, counts = execute(spec, cache_root, scheduler=scheduler,
-                                                               workers=workers, progress=progress)
+                                                               workers=workers, progress=progress, backend=backend)
     features = collect_features(tasks, task_results)
     write_atomic(out / "features.parquet", lambda p: features.to_parquet(p, index=False))
+    artefacts = {"runs": [Path(r["path"]) for r in run_results]}
+    for t, r in zip(tasks, task_results):
+        artefacts.setdefault(t.kind, []).append(Path(r["path"]))
     res = SweepResult(out, features, {p.index: Path(r["path"]) for p, r in zip(points, run_results)}, points,
-                      counts, {"features": out / "features.parquet"})
+                      counts, artefacts, {"features": out / "features.parquet"})
     if spec.dataset is not None:
         from cemg.study.dataset import write_dataset
 
