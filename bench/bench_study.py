@@ -1,39 +1,68 @@
-"""Benchmark: the full reference study with the default seeds (8 cases x 2 SNR x 2 channels x 3 seeds =
-96 VMDs of 400,000 samples, 480 LE + CD), from nothing cached, on all cores (2 worker processes).
+"""Benchmark: the reference study (the shipped sweep spec study/sweeps/reference.toml: 8 cases x 2 SNR x
+2 channels x 3 seeds = 96 analyses, VMD K = 5 of 400,000 samples, 480 LE + CD) from nothing cached, on the
+sweep engine, side by side in one run:
 
-    python bench/bench_study.py [--output-dir DIR] [--workers 2]
+1. Dask (embedded LocalCluster, 2 worker processes) against the plain process pool (2 processes) running
+   the very same task functions: the whole study, each from an empty cache; Dask's overhead in %;
+2. Dask with 1 worker against 2 workers on the same (shorter, ``--scaling-duration``) spec: throughput in
+   analyses per second and its ratio.
 
-Target: at most 10 minutes on the 2-core machine. Prints the time of each stage.
+    python bench/bench_study.py [--skip-full] [--scaling-duration 1.0]
+
+Targets (issue 13): the reference study from nothing cached at most 120 s on the 2-core machine; Dask's
+overhead over the process pool at most 5 %; 2 workers at least 1.8x the throughput of 1. On a shared machine
+read the ratios (both sides run in the same minutes) rather than the absolute times.
 """
 import argparse
+import os
 import shutil
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cemg.study.study import StudyConfig, run_study  # noqa: E402
+from cemg.study.sweep import run_sweep  # noqa: E402
+from cemg.study.sweep_spec import load_spec  # noqa: E402
+
+
+def timed(spec, backend: str, workers: int, label: str) -> tuple[float, dict]:
+    out = Path(tempfile.mkdtemp(prefix="cemg_bench_"))
+    try:
+        t = time.perf_counter()
+        res = run_sweep(spec, output_dir=out, backend=backend, workers=workers, progress=False, report=False)
+        wall = time.perf_counter() - t
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    n = res.counts["features"]["computed"]
+    print(f"  {label:<28s} {wall:7.1f} s   {res.counts['runs']['computed']} runs + {n} analyses"
+          f"   {n / wall:.3f} analyses/s", flush=True)
+    return wall, res.counts
 
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--output-dir", default=None, help="default: a fresh temporary folder (nothing cached)")
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker comparison")
+    p.add_argument("--scaling-duration", type=float, default=1.0, help="logged s of the 1-vs-2-worker spec")
     a = p.parse_args()
-    out = Path(a.output_dir) if a.output_dir else Path(tempfile.mkdtemp(prefix="cemg_study_"))
-    t = time.perf_counter()
-    res = run_study(StudyConfig(output_dir=out, workers=a.workers, progress=True))
-    total = time.perf_counter() - t
-    tm = res["timings"]
-    print(f"output: {out}")
-    print(f"simulations: {tm['n_simulated']} runs in {tm['simulations_s']:.1f} s")
-    print(f"analyses:    {tm['n_analysed']} tasks (VMD K=5 of 400,000 samples + TSA + 5 x LE/CD) in {tm['analyses_s']:.1f} s")
-    print(f"report:      {tm['report_s']:.1f} s")
-    print(f"total:       {total:.1f} s  (target <= 600 s) -> {'PASS' if total <= 600 else 'FAIL'}")
-    if not a.output_dir:
-        print(f"(kept {out}; remove it with: rm -r {out})")
+    print(f"cores: {os.cpu_count()}, load average: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    spec = load_spec("reference")
+    if not a.skip_full:
+        print("reference study from nothing cached (tables and report not included: the sweep's tasks only):")
+        t_dask, _ = timed(spec, "dask", 2, "Dask LocalCluster, 2 workers")
+        t_pool, _ = timed(spec, "pool", 2, "process pool, 2 processes")
+        over = 100 * (t_dask / t_pool - 1)
+        print(f"  Dask overhead over the pool: {over:+.1f} %  (target <= 5 %) -> {'PASS' if over <= 5 else 'FAIL'}")
+        print(f"  reference study on Dask: {t_dask:.1f} s  (target <= 120 s) -> {'PASS' if t_dask <= 120 else 'FAIL'}")
+    small = replace(spec, simulation={**spec.simulation, "duration_s": a.scaling_duration})
+    print(f"same spec with {a.scaling_duration:g} s logged, 1 against 2 Dask workers:")
+    t1, c1 = timed(small, "dask", 1, "Dask LocalCluster, 1 worker")
+    t2, c2 = timed(small, "dask", 2, "Dask LocalCluster, 2 workers")
+    ratio = (c2["features"]["computed"] / t2) / (c1["features"]["computed"] / t1)
+    print(f"  throughput 2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x) -> {'PASS' if ratio >= 1.8 else 'FAIL'}")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -68,9 +68,11 @@ def _package_code_hash(package: str) -> str:
 
 
 def _code_version(*packages: str) -> dict:
-    from cemg import __version__
+    """The versions of cemg, Python and the numerical packages (as the results metadata records them), and
+    the source hashes of the cemg packages that compute the artefact."""
+    from cemg.cosim.cosim_master import _versions
 
-    return {"cemg": __version__, **{p: _package_code_hash(p) for p in packages}}
+    return {"versions": _versions(), **{p: _package_code_hash(p) for p in packages}}
 
 
 def fmu_identity(path: str | Path) -> str:
@@ -107,6 +109,7 @@ class Point:
     labels: dict
     name: str
     text: str
+    base_dir: str            # where relative paths of the scenario start (the template's folder)
     run_inputs: dict
     run_key: str = ""
     crack_percent: float | None = None
@@ -210,10 +213,11 @@ def plan_points(spec: SweepSpec, cache: ArtefactCache) -> list[Point]:
             validate(sc, descriptions)
         except ScenarioError as exc:
             raise SweepSpecError(f"{spec.source}: grid point {values}: {exc}") from None
-        run_inputs = {"artefact": "run", "scenario": tomli_w.dumps(keyed), "base_dir": str(base_dir),
+        run_inputs = {"artefact": "run", "scenario": tomli_w.dumps(keyed),
                       "fmus": {a: identities[a] for a in sc.fmus}, "tables": tables,
                       "code": _code_version("cemg.cosim")}
-        p = Point(index=i, values=values, labels=labels, name=name, text=text, run_inputs=run_inputs,
+        p = Point(index=i, values=values, labels=labels, name=name, text=text, base_dir=str(base_dir),
+                  run_inputs=run_inputs,
                   crack_percent=float(case.crack_percent) if case is not None else None)
         p.run_key = content_key(run_inputs)
         points.append(p)
@@ -267,13 +271,13 @@ def plan_tasks(spec: SweepSpec, points: list[Point]) -> list[Task]:
 
 # ------------------------------------------------------------------------------------ tasks (workers)
 
-def simulate_task(cache_root: str, stem: str, text: str, run_inputs: dict) -> dict:
+def simulate_task(cache_root: str, stem: str, text: str, base_dir: str, run_inputs: dict) -> dict:
     """Run one point's scenario into the cache (reused when there); returns its path and whether it ran."""
     from cemg.cosim.cosim_master import run_scenario
     from cemg.cosim.scenario import parse_scenario
 
     def write(tmp: Path):
-        sc = parse_scenario(text, source=f"{stem}.toml", base_dir=run_inputs["base_dir"])
+        sc = parse_scenario(text, source=f"{stem}.toml", base_dir=base_dir)
         run_scenario(sc, output=tmp, progress=False)
 
     path, computed = ArtefactCache(cache_root).ensure("runs", stem, ".parquet", run_inputs, write)
@@ -383,13 +387,18 @@ def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress
 
     client = _client(scheduler, workers)
     try:
-        sims = [client.submit(simulate_task, root, p.name, p.text, p.run_inputs, key=f"simulate-{p.run_key[:16]}",
-                              retries=RETRIES, pure=False) for p in points]
+        # task keys: the artefact's key and the cache folder (two sweeps on one cluster with different caches
+        # must not share a task)
+        def key(kind, inputs):
+            return f"{kind}-{content_key({'cache': root, 'inputs': inputs})[:16]}"
+
+        sims = [client.submit(simulate_task, root, p.name, p.text, p.base_dir, p.run_inputs,
+                              key=key("simulate", p.run_inputs), retries=RETRIES, pure=False) for p in points]
         futs = []
         for t in tasks:
             fn, (root_, stem, *rest) = _submit_args(root, t)
-            futs.append(client.submit(fn, root_, stem, sims[t.point.index], *rest,
-                                      key=f"{t.kind}-{content_key(t.inputs)[:16]}", retries=RETRIES, pure=False))
+            futs.append(client.submit(fn, root_, stem, sims[t.point.index], *rest, key=key(t.kind, t.inputs),
+                                      retries=RETRIES, pure=False))
         label = {f.key: n for f, n in zip(sims + futs, [p.name for p in points] + [_stem(t) for t in tasks])}
         errors = []
         with tqdm(total=len(sims) + len(futs), desc="sweep", disable=not progress, unit="task") as bar:
@@ -422,7 +431,8 @@ def _run_pool(root: str, points: list, tasks: list, workers, progress) -> tuple:
     run_results, task_results, errors = [None] * len(points), [None] * len(tasks), []
     with ProcessPoolExecutor(max_workers=workers or min(2, os.cpu_count() or 1)) as pool, \
             tqdm(total=len(points) + len(tasks), desc="sweep", disable=not progress, unit="task") as bar:
-        pending = {pool.submit(simulate_task, root, p.name, p.text, p.run_inputs): ("run", p.index) for p in points}
+        pending = {pool.submit(simulate_task, root, p.name, p.text, p.base_dir, p.run_inputs): ("run", p.index)
+                   for p in points}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:

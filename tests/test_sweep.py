@@ -267,3 +267,15 @@ def test_cli_reports_a_bad_grid_point_in_one_line(tmp_path, gear_fmu, motor_fmu)
     assert r.returncode == 2
     assert r.stderr.startswith(f"error: {tmp_path / 'bad.toml'}: ") and "no_such_param" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_dataset_split_is_reproducible_by_seed_and_keeps_recordings_whole():
+    from cemg.study.dataset import assign_split
+
+    groups = pd.Series([f"g{i // 5}" for i in range(100)])   # 20 recordings of 5 revolutions
+    a, b = assign_split(groups, 0.25, 7), assign_split(groups, 0.25, 7)
+    assert a.equals(b)
+    assert pd.DataFrame({"g": groups, "s": a}).groupby("g")["s"].nunique().max() == 1
+    assert (a == "test").sum() == 25   # 5 of 20 recordings
+    assert not a.equals(assign_split(groups, 0.25, 8))
+    assert set(assign_split(groups, 0.0, 7)) == {"train"}
