@@ -75,3 +75,20 @@ def test_bad_study_settings_are_refused(tmp_path):
         run_study(StudyConfig(output_dir=tmp_path, snrs_db=(-np.inf,)))
     with pytest.raises(ValueError, match="unknown setting"):
         run_study(StudyConfig(output_dir=tmp_path), n_cases=3)
+
+
+def test_changed_settings_recompute_what_they_change(small_study):
+    """Issue 13: rerunning the same output folder with another K or vibration channel used to hand back the
+    old features while the report claimed the new settings; now the runs are reused and exactly the analyses
+    the change touches are redone."""
+    res, cfg, _ = small_study
+    n_tasks = 2 * 2 * 2   # cases x channels x SNR (1 seed)
+    changed = run_study(StudyConfig(**{**cfg, "K": 2}))
+    assert changed["counts"]["runs"] == {"computed": 0, "reused": 2}
+    assert changed["counts"]["features"] == {"computed": n_tasks, "reused": 0}
+    assert set(pd.read_csv(cfg["output_dir"] / "features.csv")["vmd_K"]) == {2}
+    channels = {"vibration": "mechanical.a_yp", "current": "electrical.i_as"}
+    changed = run_study(StudyConfig(**{**cfg, "channels": channels}))
+    assert changed["counts"]["features"] == {"computed": n_tasks // 2, "reused": n_tasks // 2}
+    features = pd.read_csv(cfg["output_dir"] / "features.csv")
+    assert set(features["signal"]) == {"mechanical.a_yp", "electrical.i_as"} and set(features["vmd_K"]) == {cfg["K"]}
