@@ -7,7 +7,7 @@ sweep engine, side by side in one run:
 2. Dask with 1 worker against 2 workers on the same (shorter, ``--scaling-duration``) spec: throughput in
    analyses per second and its ratio.
 
-    python bench/bench_study.py [--skip-full] [--scaling-duration 1.0]
+    python bench/bench_study.py [--skip-full] [--duration S] [--scaling-duration 1.0]
 
 Targets (issue 13): the reference study from nothing cached at most 120 s on the 2-core machine; Dask's
 overhead over the process pool at most 5 %; 2 workers at least 1.8x the throughput of 1. On a shared machine
@@ -45,17 +45,24 @@ def timed(spec, backend: str, workers: int, label: str) -> tuple[float, dict]:
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker comparison")
+    p.add_argument("--duration", type=float, default=None,
+                   help="logged s of the Dask-vs-pool comparison (default: the spec's 4 s, the reference study)")
     p.add_argument("--scaling-duration", type=float, default=1.0, help="logged s of the 1-vs-2-worker spec")
     a = p.parse_args()
+    # the LE estimator warns per mode that it raised min_tsep; the workers inherit this and stay quiet
+    os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
     print(f"cores: {os.cpu_count()}, load average: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     spec = load_spec("reference")
     if not a.skip_full:
-        print("reference study from nothing cached (tables and report not included: the sweep's tasks only):")
-        t_dask, _ = timed(spec, "dask", 2, "Dask LocalCluster, 2 workers")
-        t_pool, _ = timed(spec, "pool", 2, "process pool, 2 processes")
+        full = spec if a.duration is None else replace(spec, simulation={**spec.simulation, "duration_s": a.duration})
+        print(f"reference study ({full.simulation.get('duration_s', 4.0):g} s logged) from nothing cached "
+              "(the sweep's tasks; the report is not included):")
+        t_dask, _ = timed(full, "dask", 2, "Dask LocalCluster, 2 workers")
+        t_pool, _ = timed(full, "pool", 2, "process pool, 2 processes")
         over = 100 * (t_dask / t_pool - 1)
         print(f"  Dask overhead over the pool: {over:+.1f} %  (target <= 5 %) -> {'PASS' if over <= 5 else 'FAIL'}")
-        print(f"  reference study on Dask: {t_dask:.1f} s  (target <= 120 s) -> {'PASS' if t_dask <= 120 else 'FAIL'}")
+        if a.duration is None:
+            print(f"  reference study on Dask: {t_dask:.1f} s  (target <= 120 s) -> {'PASS' if t_dask <= 120 else 'FAIL'}")
     small = replace(spec, simulation={**spec.simulation, "duration_s": a.scaling_duration})
     print(f"same spec with {a.scaling_duration:g} s logged, 1 against 2 Dask workers:")
     t1, c1 = timed(small, "dask", 1, "Dask LocalCluster, 1 worker")

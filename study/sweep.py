@@ -120,8 +120,11 @@ def _slug(v) -> str:
 
 
 def _point_name(values: dict, case) -> str:
+    """A readable file stem: the case's name (crack and load), then every other axis' value (the cache key,
+    not the name, decides identity)."""
     parts = [case.name] if case is not None else []
-    parts += [f"{a.split('.', 1)[1]}{_slug(v)}" for a, v in values.items() if a.count(".") == 1]
+    parts += [f"{a.split('.', 1)[-1]}{_slug(v)}" for a, v in values.items()
+              if a not in ("crack_percent", "load", "gear_torque_Nm")]
     return "_".join(parts) or "run"
 
 
