@@ -367,8 +367,10 @@ def _client(scheduler: str | None, workers: int | None):
     for var in THREAD_ENV:
         os.environ.setdefault(var, "1")
     n = workers or min(2, os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           host="127.0.0.1", silence_logs=40)
+    # bound to 127.0.0.1; the scheduler's HTTP server (dashboard, health) on a free port, not the default 8787
+    # that another user's cluster may hold
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", silence_logs=40,
+                           dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 
