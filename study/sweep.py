@@ -120,8 +120,11 @@ def _slug(v) -> str:
 
 
 def _point_name(values: dict, case) -> str:
+    """A readable file stem: the case's name (crack and load), then every other axis' value (the cache key,
+    not the name, decides identity)."""
     parts = [case.name] if case is not None else []
-    parts += [f"{a.split('.', 1)[1]}{_slug(v)}" for a, v in values.items() if a.count(".") == 1]
+    parts += [f"{a.split('.', 1)[-1]}{_slug(v)}" for a, v in values.items()
+              if a not in ("crack_percent", "load", "gear_torque_Nm")]
     return "_".join(parts) or "run"
 
 
@@ -364,8 +367,10 @@ def _client(scheduler: str | None, workers: int | None):
     for var in THREAD_ENV:
         os.environ.setdefault(var, "1")
     n = workers or min(2, os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           host="127.0.0.1", silence_logs=40)
+    # bound to 127.0.0.1; the scheduler's HTTP server (dashboard, health) on a free port, not the default 8787
+    # that another user's cluster may hold
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", silence_logs=40,
+                           dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 
