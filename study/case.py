@@ -53,18 +53,24 @@ class CaseError(ValueError):
     """A case with a value out of range, or whose table cannot be found or made; the message names the case."""
 
 
-def shipped_scenario(name_or_path: str | Path) -> Path:
-    """A shipped scenario by name (``"default"``, ``"crack40_50lb"``) or a path to a scenario file."""
+def shipped_file(folder: Path, name_or_path: str | Path, what: str, error=ValueError) -> Path:
+    """A file shipped in ``folder`` by name (``"default"`` -> ``folder/default.toml``) or a path to a
+    ``.toml`` file; ``error`` (naming ``what`` and the shipped names) when there is no such file."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.parent != Path("."):
         if not p.is_file():
-            raise CaseError(f"scenario file {p} does not exist")
+            raise error(f"{what} file {p} does not exist")
         return p
-    path = SCENARIO_DIR / f"{name_or_path}.toml"
+    path = folder / f"{name_or_path}.toml"
     if not path.is_file():
-        names = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
-        raise CaseError(f"no shipped scenario {str(name_or_path)!r}; shipped: {names}, or give a path to a .toml file")
+        names = sorted(f.stem for f in folder.glob("*.toml"))
+        raise error(f"no shipped {what} {str(name_or_path)!r}; shipped: {names}, or give a path to a .toml file")
     return path
+
+
+def shipped_scenario(name_or_path: str | Path) -> Path:
+    """A shipped scenario by name (``"default"``, ``"crack40_50lb"``) or a path to a scenario file."""
+    return shipped_file(SCENARIO_DIR, name_or_path, "scenario", CaseError)
 
 
 @dataclass(frozen=True)

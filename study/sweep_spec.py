@@ -82,16 +82,9 @@ class SweepSpec:
 
 def shipped_sweep(name_or_path: str | Path) -> Path:
     """A shipped sweep spec by name (``"reference"``) or a path."""
-    p = Path(name_or_path)
-    if p.suffix == ".toml" or p.parent != Path("."):
-        if not p.is_file():
-            raise SweepSpecError(f"sweep spec {p} does not exist")
-        return p
-    path = SWEEP_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
-        names = sorted(f.stem for f in SWEEP_DIR.glob("*.toml"))
-        raise SweepSpecError(f"no shipped sweep {str(name_or_path)!r}; shipped: {names}, or give a path to a .toml file")
-    return path
+    from cemg.study.case import shipped_file
+
+    return shipped_file(SWEEP_DIR, name_or_path, "sweep", SweepSpecError)
 
 
 def load_spec(path: str | Path) -> SweepSpec:
