@@ -36,7 +36,7 @@ import warnings
 import numpy as np
 from numba import njit
 
-__all__ = ["delay_embedding", "mean_period", "lyapunov_exponent", "correlation_dimension",
+__all__ = ["delay_embedding", "mean_period", "mean_period_details", "lyapunov_exponent", "correlation_dimension",
            "default_radii"]
 
 
@@ -88,13 +88,33 @@ def delay_embedding(x, emb_dim=3, lag=1):
     return x[idx]
 
 
-def mean_period(x):
-    """nolds' default ``min_tsep``: the mean period ``ceil(1 / f_mean)`` in samples.
+def mean_period_details(x, *, remove_mean=False, max_fraction=0.25):
+    """The mean period of ``x`` in samples and the ``min_tsep`` nolds derives from it (no warning).
 
     ``f_mean = sum(f_k P_k) / sum(P_k)`` over the non-zero frequencies of the power spectrum
-    ``P = |rfft(x, 2n - 1)|^2`` (cycles per sample); capped at ``int(n / 4)`` (nolds warns then).
+    ``P = |rfft(x, 2n - 1)|^2`` (cycles per sample; Rosenstein et al. 1993 take the mean period as the
+    reciprocal of the mean frequency of the power spectrum); ``mean_period = ceil(1 / f_mean)``, and
+    ``min_tsep = min(mean_period, int(max_fraction * n))`` (nolds caps at a quarter of the record, so that
+    neighbours outside the excluded window exist).
+
+    ``remove_mean=True`` takes the spectrum of ``x - mean(x)``. Why it matters: the spectrum is of the
+    zero-padded record, so a constant offset is not confined to bin 0 but leaks into the lowest bins
+    (the transform of a rectangular window) and, when the offset is large against the fluctuation (the
+    static deflection of ``y_p``: mean -6e-8 m against 4e-10 m of fluctuation in its lowest VMD mode),
+    drags ``f_mean`` towards zero and the mean period to the cap. A constant is no oscillation, and the
+    Lyapunov exponent itself does not depend on it (distances between delay vectors are
+    translation-invariant), so the mean period of the fluctuation is the one Rosenstein's rule means.
+    nolds (and :func:`mean_period`) use the record as given.
+
+    Returns a dict: ``mean_period`` (samples, uncapped), ``min_tsep`` (samples, capped) and ``capped``
+    (True where the mean period exceeds the cap: the record holds fewer than ``1 / max_fraction`` mean
+    periods, e.g. a TSA revolution of a component at fewer than 4 shaft orders).
     """
     x = _check_signal(x)
+    if not (np.isscalar(max_fraction) and 0 < max_fraction <= 0.5):
+        raise ValueError(f"max_fraction = {max_fraction!r} is out of range: allowed (0, 0.5]")
+    if remove_mean:
+        x = x - x.mean()
     n = x.size
     f = np.fft.rfft(x, n * 2 - 1)
     freqs = np.fft.rfftfreq(n * 2 - 1)
@@ -102,12 +122,23 @@ def mean_period(x):
     if not np.any(psd[1:]):
         raise ValueError("x has no power at non-zero frequencies: its mean period is undefined")
     mf = np.sum(freqs[1:] * psd[1:]) / np.sum(psd[1:])
-    min_tsep = int(np.ceil(1.0 / mf))
-    if min_tsep > 0.25 * n:
-        min_tsep = int(0.25 * n)
-        warnings.warn(f"signal has very low mean frequency, setting min_tsep = {min_tsep:d}",
+    period = int(np.ceil(1.0 / mf))
+    cap = int(max_fraction * n)
+    return dict(mean_period=period, min_tsep=min(period, cap), capped=period > cap)
+
+
+def mean_period(x):
+    """nolds' default ``min_tsep``: the mean period ``ceil(1 / f_mean)`` in samples.
+
+    ``f_mean = sum(f_k P_k) / sum(P_k)`` over the non-zero frequencies of the power spectrum
+    ``P = |rfft(x, 2n - 1)|^2`` (cycles per sample); capped at ``int(n / 4)`` (nolds warns then; the
+    analysis chain uses :func:`mean_period_details`, which records the cap instead).
+    """
+    d = mean_period_details(x)
+    if d["capped"]:
+        warnings.warn(f"signal has very low mean frequency, setting min_tsep = {d['min_tsep']:d}",
                       RuntimeWarning)   # as nolds.lyap_r
-    return min_tsep
+    return d["min_tsep"]
 
 
 def default_radii(x):

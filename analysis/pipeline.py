@@ -36,7 +36,11 @@ __all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", 
 #: spread the 5 modes evenly over 0..50 kHz and leave every mesh harmonic (0.47..6 kHz) in the first one.
 VMD_DEFAULTS = dict(alpha=8 * np.pi ** 2 * 1000.0, tau=0.0, dc=False, init="peaks", tol=1e-6, stopping="relative",
                     max_iter=500)
-#: Rosenstein settings (nolds.lyap_r names); min_tsep None = mean period of each signal
+#: Rosenstein settings (nolds.lyap_r names). ``min_tsep=None``: the mean period of each TSA signal with its
+#: mean removed (:func:`cemg.analysis.chaos.mean_period_details`), capped at a quarter revolution as nolds
+#: caps it. The cap is a recorded setting, not a warning: the table's ``le_mean_period`` (samples, uncapped),
+#: ``le_min_tsep`` (used) and ``le_min_tsep_capped`` say where it applied. It applies, by the physics, to the
+#: current's supply-line mode: 50 Hz is about 2 pinion orders, a mean period of half a revolution.
 LYAP_DEFAULTS = dict(emb_dim=3, lag=1, min_tsep=None, trajectory_len=20, fit_offset=0, fit="poly")
 #: Grassberger-Procaccia settings (nolds.corr_dim names); rvals None = 0.1..0.5 sd, factor 1.03
 CORR_DEFAULTS = dict(emb_dim=3, lag=1, rvals=None, fit="poly", self_pairs=True)
@@ -57,7 +61,8 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     """Chaotic features and condition indicators of one TSA signal (one revolution, ``P`` points).
 
     Returns a dict: ``le_per_rev`` (1/rev), ``le_per_s`` (1/s, NaN without ``shaft_freq_hz``),
-    ``le_min_tsep`` (samples, the value used), ``cd``, ``rms``, ``kurtosis``, ``crest_factor``, ``fm0``
+    ``le_min_tsep`` (samples, the value used), ``le_mean_period`` (samples, the mean period of the
+    mean-removed signal before the cap), ``le_min_tsep_capped`` (bool), ``cd``, ``rms``, ``kurtosis``, ``crest_factor``, ``fm0``
     (of the TSA signal), ``fm4``, ``m6a``, ``m8a`` (of the difference signal), ``na4`` (single-record
     form, of the residual signal).
     """
@@ -65,6 +70,10 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     P = a.size
     lo = _merge(LYAP_DEFAULTS, lyap_options, "lyap_options")
     co = _merge(CORR_DEFAULTS, corr_options, "corr_options")
+    period = None
+    if lo["min_tsep"] is None:   # the recorded rule of LYAP_DEFAULTS, never nolds' warning
+        period = chaos.mean_period_details(a, remove_mean=True)
+        lo["min_tsep"] = period["min_tsep"]
     le, det = chaos.lyapunov_exponent(a, dt=1.0 / P, return_details=True, **lo)
     cd = chaos.correlation_dimension(a, **co)
     d = tsa_difference(a, mesh_order, n_sidebands=n_sidebands)
@@ -73,6 +82,8 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
         le_per_rev=le,
         le_per_s=le * shaft_freq_hz if shaft_freq_hz is not None else np.nan,
         le_min_tsep=det["min_tsep"],
+        le_mean_period=np.nan if period is None else period["mean_period"],
+        le_min_tsep_capped=False if period is None else period["capped"],
         cd=cd,
         rms=float(indicators.rms(a)),
         kurtosis=float(indicators.kurtosis(a)),

@@ -20,7 +20,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from cemg.analysis.chaos import (correlation_dimension, default_radii, delay_embedding, lyapunov_exponent,
-                            mean_period)
+                            mean_period, mean_period_details)
 
 
 def logistic(n, r=4.0, x0=0.1234, discard=100):
@@ -193,3 +193,23 @@ def test_bad_input():
         correlation_dimension(np.ones(100))
     with pytest.raises(ValueError, match="1-D"):
         lyapunov_exponent(x.reshape(2, -1))
+
+
+def test_mean_period_of_an_offset_signal_is_that_of_its_fluctuation():
+    """The cause of nolds' 'very low mean frequency' warning on the vibration's lowest VMD-TSA mode: a static
+    offset large against the fluctuation leaks, through the zero-padded spectrum, into the lowest bins and
+    drags the mean period to the cap. With the mean removed the period is the fluctuation's own (37.3 samples
+    here, as for the bare sine), and nolds' rule on the record as given still warns."""
+    n = 4000
+    sine = np.sin(2 * np.pi * np.arange(n) / 37.3)
+    offset = 150.0 * (1.0 + sine / 150.0)       # mean 150, fluctuation of amplitude 1
+    with pytest.warns(RuntimeWarning, match="very low mean frequency"):
+        assert mean_period(offset) == n // 4
+    d = mean_period_details(offset, remove_mean=True)
+    assert d == dict(mean_period=38, min_tsep=38, capped=False) and d["mean_period"] == mean_period(sine)
+    # a component at 2 cycles per record (the supply line in a pinion revolution) is capped, and says so
+    low = mean_period_details(np.sin(4 * np.pi * np.arange(n) / n), remove_mean=True)
+    assert low["capped"] and low["min_tsep"] == n // 4
+    assert low["mean_period"] == pytest.approx(n / 2, rel=0.1)   # 2 cycles; the padded spectrum smears it
+    with pytest.raises(ValueError, match="max_fraction"):
+        mean_period_details(sine, max_fraction=0.9)

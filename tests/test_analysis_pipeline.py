@@ -108,3 +108,30 @@ def test_decomposition_returned_for_figures_is_what_the_table_was_computed_from(
     assert dec["modes"].shape[0] == 5 and dec["tsa"].shape == (5, 800)
     np.testing.assert_array_equal(dec["centre_freqs_hz"], table["centre_freq_hz"].to_numpy())
     assert dec["x"].shape[0] == dec["modes"].shape[1]
+
+
+def test_static_offset_no_warning_and_the_cap_is_recorded():
+    """A displacement-like signal (static deflection 10x its fluctuation) goes through the chain without
+    nolds' 'very low mean frequency' warning: every mode's min_tsep is the mean period of its mean-removed
+    TSA signal, capped at a quarter revolution only where that period is longer, and the table says so."""
+    import warnings
+
+    x, theta = gear_like(n=20_000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        t = analyse_signal(x - 10.0 * np.abs(x).max(), FS, theta, snr_db=None, K=3, points_per_rev=800,
+                           mesh_order=19)
+    assert (t["le_min_tsep"] == np.minimum(t["le_mean_period"], 200)).all()
+    assert (t["le_min_tsep_capped"] == (t["le_mean_period"] > 200)).all()
+    # on one TSA signal the offset changes neither the rule's min_tsep nor the exponent (distances between
+    # delay vectors ignore it); the record as given would have been capped at 200
+    avg = tsa(x, FS, angle=theta, points_per_rev=800).average
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        a, b = signal_features(avg, mesh_order=19), signal_features(avg + 50 * np.abs(avg).max(), mesh_order=19)
+    assert a["le_min_tsep"] == b["le_min_tsep"] < 200
+    assert b["le_per_rev"] == pytest.approx(a["le_per_rev"], rel=1e-6)
+    from cemg.analysis.chaos import mean_period
+
+    with pytest.warns(RuntimeWarning, match="very low mean frequency"):
+        assert mean_period(avg + 50 * np.abs(avg).max()) == 200
