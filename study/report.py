@@ -197,7 +197,7 @@ def decompose_examples(runs: dict, channels: dict, cfg, snr_db: float, seed: int
                                         snr_db=snr_db if np.isfinite(snr_db) else None, seed=seed, K=cfg.K,
                                         vmd_options=cfg.vmd_options, points_per_rev=cfg.points_per_rev,
                                         channel=name, mesh_order=mesh_order_of(meta), return_decomposition=True)
-            out[(name, crack)] = dict(dec, f=dec["centre_freqs_hz"], load=load, table=table)
+            out[(name, crack)] = dict(dec, f=dec["centre_freqs_hz"], load=load, table=table, snr_db=snr_db)
     return out
 
 
@@ -215,7 +215,8 @@ def fig_vmd_modes(ex: dict, channel: str, path: Path, span_s: float = 0.08) -> P
         axes[i + 1].plot(t, d["modes"][i, :n], lw=0.5)
         axes[i + 1].set_ylabel(f"IMF{i + 1}\n{d['f'][i]:.0f} Hz", fontsize=7)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"VMD of the {channel} signal, crack {crack} %, {d['load']}", fontsize=9)
+    fig.suptitle(f"VMD of the {channel} signal, crack {crack} %, {d['load']}, SNR {snr_label(d['snr_db'])}",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -235,7 +236,8 @@ def fig_tsa(ex: dict, channel: str, path: Path) -> Path:
             axes[i].set_ylabel(f"IMF{i + 1}", fontsize=7)
     axes[0].legend(fontsize=7, ncol=len(cracks), title="crack", title_fontsize=7)
     axes[-1].set_xlabel("pinion angle (deg)")
-    fig.suptitle(f"TSA of the VMD modes, {channel}", fontsize=9)
+    d = ex[(channel, cracks[0])]
+    fig.suptitle(f"TSA of the VMD modes, {channel}, {d['load']}, SNR {snr_label(d['snr_db'])}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -301,6 +303,9 @@ def fig_comparison(separation: pd.DataFrame, classification: pd.DataFrame, path:
         labels.append(f"{ch}\n{snr_label(snr)}\n{fs.split(' ')[0]}")
     if len(classification):
         ax.axhline(classification["chance"].iloc[0], color="k", lw=0.6, ls="--")
+    if classification["accuracy"].isna().all():   # say why the panel is empty, never leave it blank
+        ax.text(0.5, 0.5, classifier_missing_reason(classification), ha="center", va="center", wrap=True,
+                fontsize=8, transform=ax.transAxes)
     ax.set_xticks(np.arange(len(labels)), labels, fontsize=6)
     ax.set_ylim(0, 1.05)
     ax.set_title("logistic regression, CV accuracy (dashed: chance)", fontsize=9)
@@ -311,6 +316,16 @@ def fig_comparison(separation: pd.DataFrame, classification: pd.DataFrame, path:
 
 
 # ---------------------------------------------------------------------------------------------- report
+
+def classifier_missing_reason(classification: pd.DataFrame) -> str:
+    """Why no cross-validated accuracy exists: stratified k-fold needs k >= 2 samples of every crack level
+    (one per load and seed) and at least two crack levels."""
+    if classification.empty:
+        return "no classifier: no feature rows"
+    r = classification.iloc[0]
+    per_class = r["n_samples"] / max(r["n_classes"], 1)
+    return (f"no classifier: cross-validation needs >= 2 crack levels with >= 2 samples each "
+            f"(one per load x seed); this study has {int(r['n_classes'])} levels x {per_class:g} samples")
 
 def conclusions(summary: pd.DataFrame, separation: pd.DataFrame, classification: pd.DataFrame) -> list:
     """The seed paper's conclusions, as claims this study can test, each with its numbers.

@@ -59,9 +59,13 @@ class StudyConfig:
     progress: bool = True
 
     def to_json(self) -> dict:
+        """The settings as strict JSON values: paths as strings, the noise-free SNR (+inf dB) as the
+        string ``"inf"`` (JSON has no infinity; Python's ``json`` would write the non-standard
+        ``Infinity``)."""
         d = {k: (str(v) if isinstance(v, Path) else v) for k, v in self.__dict__.items()}
         d.pop("progress")
         d.pop("workers")
+        d["snrs_db"] = [s if np.isfinite(s) else str(s) for s in d["snrs_db"]]
         return d
 
 
@@ -182,7 +186,7 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     out = Path(cfg.output_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     (out / "features").mkdir(exist_ok=True)
-    (out / "study.json").write_text(json.dumps(cfg.to_json(), indent=2, sort_keys=True))
+    (out / "study.json").write_text(json.dumps(cfg.to_json(), indent=2, sort_keys=True, allow_nan=False))
     for name in ("InductionMotor", "GearPair"):  # build once here, not in each worker
         ensure_fmu(name)
 
