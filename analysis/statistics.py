@@ -35,6 +35,7 @@ and ``values`` (one feature value per observation, e.g. one per noise seed).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import exp, factorial, lgamma
 
 import numpy as np
@@ -115,7 +116,8 @@ def _q_binomial(m, r):
     return table[(m, r)]
 
 
-def _jt_null_pmf(sizes):
+@lru_cache(maxsize=64)
+def _jt_null_pmf(sizes: tuple):
     """Exact null distribution of J (no ties in the values): pmf over J = 0 .. sum_{a<b} n_a n_b."""
     pmf = np.array([1.0])
     total = 0
@@ -186,7 +188,7 @@ def jonckheere_terpstra(levels, values, *, alternative="two-sided", n_resamples=
         raise ValueError(f"jonckheere_terpstra: need at least 2 distinct levels (got {sizes.size})")
     j = float(_jt_statistic(x, y)[0])
     if np.unique(y).size == y.size:
-        pmf = _jt_null_pmf(sizes)
+        pmf = _jt_null_pmf(tuple(int(n) for n in sizes))
         p = _p_from_null(np.arange(pmf.size, dtype=float), pmf, j, alternative)
         return TestResult(j, p, False, "exact", min_attainable_p(sizes, alternative))
     B = _rng_resamples(n_resamples, "jonckheere_terpstra")

@@ -8,7 +8,17 @@ Tables (CSV, one row per group, tidy):
   level, per channel, SNR, mode and load (``all`` = both loads pooled), over every seed;
 * ``classification.csv``: cross-validated accuracy of a logistic regression (scikit-learn, standardised
   features) that tells the crack levels apart from one channel's features, per channel and SNR, for the
-  chaotic feature set (LE and CD of every mode) and for all features of every mode.
+  chaotic feature set (LE and CD of every mode) and for all features of every mode;
+* ``statistics.csv``: the trend test of every feature of every mode per channel, SNR (and its
+  convention) and load: Jonckheere-Terpstra, Holm over the modes x features, Spearman rho with a
+  bootstrap interval, the minimum sample rule (:func:`trend_table`);
+* ``detection.csv``, ``detection_summary.csv``: the AUC of healthy against each crack level per method
+  (:func:`detection_table`);
+* ``noise_levels.csv``: the SNR of every channel both ways, on the signal as given and on its
+  fluctuating part (:func:`noise_levels_table`).
+
+The report is a function of the feature table (:func:`write_tables`, :func:`write_all`): any engine that
+writes the feature table's columns gets the same tables and claims.
 
 Figures in the manner of the seed paper (PNG): stiffness (Fig. 3), responses (Fig. 4), VMD modes
 (Figs. 5-6), TSA of the modes (Figs. 7-9), LE bars (Figs. 10-11), CD bars (Figs. 12-13) with error bars
@@ -79,6 +89,101 @@ def classification_table(features: pd.DataFrame) -> pd.DataFrame:
             rows.append(dict(channel=channel, snr_db=snr, feature_set=set_name, accuracy=acc, accuracy_sd=acc_sd,
                              chance=1.0 / max(classes.size, 1), n_samples=int(y.size), n_classes=int(classes.size),
                              n_features=int(wide.shape[1]), cv_folds=k))
+    return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------------------------ statistics of claims
+
+#: the direction in which a crack moves each feature: the seed paper's conclusions say LE and CD fall with
+#: crack depth; the condition indicators rise with a localised fault (Zakrajsek et al. 1993; Lebold et al.
+#: 2000). The AUC is oriented by it before the data are seen, so that no direction is picked afterwards.
+EXPECTED_DIRECTION = {"le_per_rev": -1, "cd": -1, "rms": +1, "kurtosis": +1, "crest_factor": +1, "fm0": +1,
+                      "fm4": +1, "na4": +1, "m6a": +1, "m8a": +1}
+CONDITION = ["channel", "snr_db", "snr_reference", "load"]
+
+
+def _with_reference(features: pd.DataFrame) -> pd.DataFrame:
+    """The feature table with its noise convention column (``snr_reference``; tables written before it
+    existed used the signal as given)."""
+    if "snr_reference" in features:
+        return features
+    ref = features["snr_power"].map({"measured": "as_given", "mean_removed": "fluctuating"}) \
+        if "snr_power" in features else "as_given"
+    return features.assign(snr_reference=ref)
+
+
+def trend_table(features: pd.DataFrame, *, features_tested=FEATURES, alpha: float | None = None,
+                n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """One trend test per condition (channel, SNR and its convention, load) x VMD mode x feature.
+
+    Test: Jonckheere-Terpstra, two-sided, over the crack levels, the noise seeds as replicates
+    (:func:`cemg.analysis.statistics.jonckheere_terpstra`; exact without ties). Family: the modes x
+    features of one condition, Holm-corrected (``p_holm``). Effect size: Spearman's rho with a percentile
+    bootstrap interval over the seeds (resampled within each crack level, seeded). ``testable`` is the
+    minimum sample rule of :func:`cemg.analysis.statistics.minimum_sample_rule` for that family
+    (``why_not`` says why not); ``significant`` needs it and ``p_holm < alpha``."""
+    from cemg.analysis import statistics as st
+
+    alpha = st.ALPHA if alpha is None else alpha
+    rows = []
+    for cond, g in _with_reference(features).groupby(CONDITION, sort=True):
+        family = []
+        for (mode,), gm in g.groupby(["mode"], sort=True):
+            for f in features_tested:
+                ok = np.isfinite(gm[f].to_numpy(float))
+                x, y = gm["crack_pct"].to_numpy(float)[ok], gm[f].to_numpy(float)[ok]
+                sizes = np.unique(x, return_counts=True)[1]
+                row = dict(zip(CONDITION, cond), mode=int(mode), feature=f, n=int(x.size),
+                           n_levels=int(sizes.size), n_per_level=int(sizes.min()) if sizes.size else 0)
+                if sizes.size >= 2 and np.ptp(y) > 0:
+                    jt = st.jonckheere_terpstra(x, y, seed=seed)
+                    rho, lo, hi = st.bootstrap_ci(x, y, st.spearman_rows, n_boot=n_boot, seed=seed)
+                    row.update(jt_statistic=jt.statistic, p_value=jt.p_value, p_is_bound=jt.p_is_bound,
+                               p_method=jt.method, p_min=jt.p_min, spearman_rho=rho, rho_ci_low=lo, rho_ci_high=hi)
+                else:
+                    row.update(jt_statistic=np.nan, p_value=np.nan, p_is_bound=False, p_method="none",
+                               p_min=np.nan, spearman_rho=np.nan, rho_ci_low=np.nan, rho_ci_high=np.nan)
+                family.append(row)
+        p_holm = st.holm([r["p_value"] for r in family])
+        m = int(np.isfinite(p_holm).sum())
+        for r, ph in zip(family, p_holm):
+            sizes = np.unique(g[g["mode"] == r["mode"]]["crack_pct"], return_counts=True)[1]
+            ok, why = st.minimum_sample_rule(sizes, max(m, 1), alpha=alpha)
+            r.update(family_size=m, p_holm=ph, testable=ok, why_not=why,
+                     significant=bool(ok and np.isfinite(ph) and ph < alpha),
+                     direction="rises" if r["spearman_rho"] > 0 else ("falls" if r["spearman_rho"] < 0 else "none"))
+            rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def detection_table(features: pd.DataFrame, *, features_scored=FEATURES, n_boot: int = 2000,
+                    seed: int = 0) -> pd.DataFrame:
+    """Detection of each crack level by each method (VMD mode x feature): the AUC of the ROC curve of the
+    healthy case against that crack level over the seeds, per condition, the feature oriented by
+    :data:`EXPECTED_DIRECTION` (AUC 1: every cracked record beyond every healthy one in the expected
+    direction; 0.5: chance), with a 95 % percentile bootstrap interval over the seeds."""
+    from cemg.analysis import statistics as st
+
+    rows = []
+    for cond, g in _with_reference(features).groupby(CONDITION + ["mode"], sort=True):
+        levels = sorted(g["crack_pct"].unique())
+        if len(levels) < 2:
+            continue
+        healthy = levels[0]
+        for f in features_scored:
+            sign = EXPECTED_DIRECTION.get(f, +1)
+            for crack in levels[1:]:
+                sub = g[g["crack_pct"].isin([healthy, crack]) & np.isfinite(g[f])]
+                x, y = sub["crack_pct"].to_numpy(float), sign * sub[f].to_numpy(float)
+                n_h, n_c = int((x == healthy).sum()), int((x == crack).sum())
+                a = lo = hi = np.nan
+                if n_h and n_c:
+                    stat = (lambda lev, v, c=crack: st.auc_rows(lev, v, healthy=healthy, cracked=c))
+                    a, lo, hi = st.bootstrap_ci(x, y, stat, n_boot=n_boot, seed=seed) if min(n_h, n_c) >= 2 \
+                        else (float(stat(x, y[None, :])[0]), np.nan, np.nan)
+                rows.append(dict(zip(CONDITION + ["mode"], cond), feature=f, direction=sign, crack_pct=crack,
+                                 healthy_pct=healthy, auc=a, auc_ci_low=lo, auc_ci_high=hi, n_healthy=n_h,
+                                 n_cracked=n_c))
     return pd.DataFrame(rows)
 
 
@@ -327,62 +432,98 @@ def classifier_missing_reason(classification: pd.DataFrame) -> str:
     return (f"no classifier: cross-validation needs >= 2 crack levels with >= 2 samples each "
             f"(one per load x seed); this study has {int(r['n_classes'])} levels x {per_class:g} samples")
 
-def conclusions(summary: pd.DataFrame, separation: pd.DataFrame, classification: pd.DataFrame) -> list:
-    """The seed paper's conclusions, as claims this study can test, each with its numbers.
+#: the seed paper's conclusions on the chaotic features (its sec. 5): both fall with crack depth
+PAPER_TRENDS = (("le_per_rev", "largest Lyapunov exponent", "falls"), ("cd", "correlation dimension", "falls"))
+SNR_CONVENTION = {"as_given": "on the signal as given (MATLAB awgn 'measured')",
+                  "fluctuating": "on the fluctuating part (mean removed)"}
 
-    A feature "tracks the crack" on a channel at an SNR when, in some VMD mode, its Spearman
-    correlation with the crack level over every load and seed has |rho| >= 0.7 and p < 0.05."""
-    sep = separation[separation["load"] == "all"].dropna(subset=["spearman_rho"])
+
+def _condition_label(r) -> str:
+    return f"{snr_label(r['snr_db'])} ({r['snr_reference'].replace('_', ' ')}), {r['load']}"
+
+
+def trend_claim(trend: pd.DataFrame, feature: str, channel: str, expected: str) -> tuple:
+    """Status and numbers of the claim "``feature`` of the VMD-TSA signals ``expected`` (rises/falls) with
+    crack depth" on one channel, from :func:`trend_table`.
+
+    Per condition (SNR, convention, load): not testable under the minimum sample rule; else the mode with
+    the smallest Holm-adjusted p confirms (significant, in the expected direction), contradicts
+    (significant, the other way) or does not confirm. The claim is "not testable" when no condition is,
+    "confirmed" when every testable condition confirms, "partly confirmed" when some do, "contradicted"
+    when some contradict and none confirm, else "not confirmed"."""
+    from cemg.analysis.statistics import format_p
+
+    g = trend[(trend["feature"] == feature) & (trend["channel"] == channel)]
+    if g.empty:
+        return "not testable", "no data"
+    verdicts, parts = [], []
+    for _, c in g.groupby(["snr_db", "snr_reference", "load"], sort=True):
+        defined = c.dropna(subset=["p_value"])
+        if defined.empty:
+            parts.append(f"{_condition_label(c.iloc[0])}: no variation")
+            continue
+        best = defined.loc[defined["p_value"].idxmin()]
+        desc = (f"IMF{int(best['mode']) + 1} rho = {best['spearman_rho']:+.2f} "
+                f"[{best['rho_ci_low']:+.2f}, {best['rho_ci_high']:+.2f}], J = {best['jt_statistic']:g}, "
+                f"{format_p(best['p_holm'], best['p_is_bound']).replace('p', 'p_Holm', 1)} "
+                f"(family {int(best['family_size'])}), n = {int(best['n_per_level'])}/level")
+        if not best["testable"]:
+            parts.append(f"{_condition_label(best)}: not testable, {best['why_not']} (descriptive: {desc})")
+            continue
+        if best["significant"]:
+            v = "confirms" if best["direction"] == expected else "contradicts"
+        else:
+            v = "does not confirm"
+        verdicts.append(v)
+        parts.append(f"{_condition_label(best)}: {v}, {desc}")
+    if not verdicts:
+        status = "not testable"
+    elif all(v == "confirms" for v in verdicts):
+        status = "confirmed"
+    elif "confirms" in verdicts:
+        status = "partly confirmed"
+    elif "contradicts" in verdicts:
+        status = "contradicted"
+    else:
+        status = "not confirmed"
+    return status, "; ".join(parts)
+
+
+def conclusions(trend: pd.DataFrame, classification: pd.DataFrame) -> list:
+    """The seed paper's conclusions, as claims this study can test, each with its test and numbers:
+    ``(claim, status, numbers)``."""
+    from cemg.analysis.statistics import MIN_REPLICATES
+
     out = []
-
-    def best(feature, channel, snr=None):
-        g = sep[(sep["feature"] == feature) & (sep["channel"] == channel)]
-        if snr is not None:
-            g = g[g["snr_db"] == snr]
-        if g.empty:
-            return None
-        return g.loc[g["spearman_rho"].abs().idxmax()]
-
-    def verdict(row):
-        return row is not None and abs(row["spearman_rho"]) >= 0.7 and row["p_value"] < 0.05
-
-    def describe(row):
-        if row is None:
-            return "no data"
-        trend = "rises" if row["spearman_rho"] > 0 else "falls"
-        return (f"{trend} with crack depth in IMF{int(row['mode']) + 1} at {snr_label(row['snr_db'])} "
-                f"(rho = {row['spearman_rho']:+.2f}, p = {row['p_value']:.2g}, n = {int(row['n'])})")
-
-    snrs = sorted(sep["snr_db"].unique())
-    for feature, label in (("le_per_rev", "largest Lyapunov exponent"), ("cd", "correlation dimension")):
+    for feature, label, expected in PAPER_TRENDS:
         for channel in ("vibration", "current"):
-            rows = [r for r in (best(feature, channel, s) for s in snrs) if r is not None]
-            ok = [verdict(r) for r in rows]
-            if not rows:
-                status, text = "not testable", "fewer than 3 finite samples per group"
-            else:
-                status = "confirmed" if all(ok) else ("partly confirmed" if any(ok) else "not confirmed")
-                text = "; ".join(describe(r) for r in rows)
-            out.append((f"The {label} of the VMD-TSA signals changes monotonically with crack depth "
-                        f"({channel})", status, text))
+            status, text = trend_claim(trend, feature, channel, expected)
+            out.append((f"The {label} of the VMD-TSA signals {expected} with crack depth ({channel})", status, text))
     for channel in ("vibration", "current"):
         g = classification[(classification["channel"] == channel) & (classification["feature_set"] == "chaotic (LE, CD)")]
+        claim = f"LE and CD tell the crack levels apart ({channel})"
         if g.empty or g["accuracy"].isna().all():
-            out.append((f"LE and CD tell the crack levels apart ({channel})", "not testable",
-                        "too few samples for cross-validation"))
+            out.append((claim, "not testable", classifier_missing_reason(g if not g.empty else classification)))
             continue
+        per_class = (g["n_samples"] / g["n_classes"]).min()
         parts = [f"{r.accuracy:.2f} +- {r.accuracy_sd:.2f} at {snr_label(r.snr_db)} (chance {r.chance:.2f})"
                  for r in g.itertuples()]
+        if per_class < MIN_REPLICATES:
+            out.append((claim, "not testable", f"{per_class:g} samples per crack level, fewer than "
+                        f"{MIN_REPLICATES} (descriptive: accuracy " + "; ".join(parts) + ")"))
+            continue
         ok = (g["accuracy"] > g["chance"] + 0.25).all()
-        out.append((f"LE and CD tell the crack levels apart ({channel})", "confirmed" if ok else "not confirmed",
-                    "cross-validated accuracy " + "; ".join(parts)))
+        out.append((claim, "confirmed" if ok else "not confirmed", "cross-validated accuracy " + "; ".join(parts)))
     g = classification[classification["feature_set"] == "chaotic (LE, CD)"].dropna(subset=["accuracy"])
     if not g.empty and {"vibration", "current"} <= set(g["channel"]):
         v = g[g["channel"] == "vibration"]["accuracy"].mean()
         c = g[g["channel"] == "current"]["accuracy"].mean()
-        out.append(("Current-based diagnosis is comparable to vibration-based diagnosis",
-                    "confirmed" if c >= v - 0.1 else "not confirmed",
-                    f"mean CV accuracy over the SNRs: current {c:.2f}, vibration {v:.2f}"))
+        per_class = (g["n_samples"] / g["n_classes"]).min()
+        status = ("not testable" if per_class < MIN_REPLICATES else
+                  ("confirmed" if c >= v - 0.1 else "not confirmed"))
+        out.append(("Current-based diagnosis is comparable to vibration-based diagnosis", status,
+                    f"mean CV accuracy over the SNRs: current {c:.2f}, vibration {v:.2f}, "
+                    f"{per_class:g} samples per crack level"))
     return out
 
 
@@ -395,16 +536,59 @@ def _table_md(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
     return "\n".join(lines)
 
 
+def detection_summary(detection: pd.DataFrame, threshold: float = 0.9) -> pd.DataFrame:
+    """Per condition and crack level: how many methods (VMD mode x feature) reach ``AUC >= threshold``, and
+    the best one. The best of many methods is optimistic (it is chosen after seeing the data); the count
+    says how many there were to choose from."""
+    rows = []
+    for key, g in detection.dropna(subset=["auc"]).groupby(CONDITION + ["crack_pct"], sort=True):
+        b = g.loc[g["auc"].idxmax()]
+        rows.append(dict(zip(CONDITION + ["crack_pct"], key), n_methods=len(g),
+                         n_detecting=int((g["auc"] >= threshold).sum()),
+                         best_method=f"IMF{int(b['mode']) + 1} {b['feature']}", best_auc=b["auc"],
+                         best_auc_ci=f"[{b['auc_ci_low']:.2f}, {b['auc_ci_high']:.2f}]", n_seeds=int(b["n_cracked"])))
+    return pd.DataFrame(rows)
+
+
+def noise_levels_table(features: pd.DataFrame) -> pd.DataFrame:
+    """The added noise stated both ways per channel, SNR and load (mean over seeds and cases): on the signal
+    as given and on its fluctuating part (:func:`cemg.analysis.noise.snr_both_ways`); empty for a feature
+    table without those columns."""
+    cols = ["snr_as_given_db", "snr_fluctuating_db"]
+    f = _with_reference(features)
+    if not set(cols) <= set(f.columns):
+        return pd.DataFrame()
+    f = f[np.isfinite(f["snr_db"])]
+    one = f.drop_duplicates(subset=["case", "channel", "snr_db", "seed"]) if "case" in f else f
+    return one.groupby(["channel", "snr_db", "snr_reference", "load"], sort=True)[cols].mean().reset_index()
+
+
+def write_tables(features: pd.DataFrame, out: Path) -> dict:
+    """Every table of a study from its feature table (one row per case x channel x SNR x seed x mode),
+    written as CSV under ``out``; returns them by name."""
+    tables = dict(summary=summary_table(features), separation=separation_table(features),
+                  classification=classification_table(features), trend=trend_table(features),
+                  detection=detection_table(features))
+    tables["detection_summary"] = detection_summary(tables["detection"])
+    tables["noise_levels"] = noise_levels_table(features)
+    names = dict(trend="statistics")
+    for k, t in tables.items():
+        t.to_csv(Path(out) / f"{names.get(k, k)}.csv", index=False)
+    return tables
+
+
 def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
+    """Tables (:func:`write_tables`), figures and ``report.md`` of a study: a function of the feature table,
+    the runs ``{(crack %, load): results path}`` (for the figures of the signals) and the settings ``cfg``
+    (``loads``, ``cracks``, ``snrs_db``, ``channels``, ``seeds``, ``K``, ``points_per_rev``,
+    ``vmd_options``)."""
+    from cemg.analysis.statistics import ALPHA, MIN_REPLICATES
+
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    summary = summary_table(features)
-    separation = separation_table(features)
-    classification = classification_table(features)
-    summary.to_csv(out / "summary.csv", index=False)
-    separation.to_csv(out / "separation.csv", index=False)
-    classification.to_csv(out / "classification.csv", index=False)
+    tables = write_tables(features, out)
+    summary, separation, classification = tables["summary"], tables["separation"], tables["classification"]
 
     written = {}
     stiff = fig_stiffness(runs, figs / "fig03_mesh_stiffness.png")
@@ -423,27 +607,52 @@ def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
     written["envelope"] = fig_envelope(runs, cfg.channels, figs / "envelope_spectra.png")
     written["comparison"] = fig_comparison(separation, classification, figs / "current_vs_vibration.png")
 
-    claims = conclusions(summary, separation, classification)
+    claims = conclusions(tables["trend"], classification)
+    conventions = sorted(_with_reference(features)["snr_reference"].unique())
     lines = ["# Reference study: tooth-root crack diagnosis from stator current and vibration", "",
              f"Cases: loads {', '.join(cfg.loads)} x crack {', '.join(f'{c} %' for c in cfg.cracks)}; "
-             f"SNR {', '.join(snr_label(s) for s in cfg.snrs_db)}; channels "
+             f"SNR {', '.join(snr_label(s) for s in cfg.snrs_db)} "
+             f"{' and '.join(SNR_CONVENTION.get(c, c) for c in conventions)}; channels "
              f"{', '.join(f'{k} (`{v}`)' for k, v in cfg.channels.items())}; noise seeds {list(cfg.seeds)}; "
              f"VMD K = {cfg.K}; TSA {cfg.points_per_rev} points per pinion revolution; LE (Rosenstein) and CD "
              "(Grassberger-Procaccia) with embedding dimension 3 and lag 1 (settings in `features.csv`).", "",
              "## Conclusions of the seed paper, tested", "",
              "| claim | this study | numbers |", "|---|---|---|"]
     lines += [f"| {c} | **{s}** | {t} |" for c, s, t in claims]
-    lines += ["", "A feature tracks the crack when, in some VMD mode, |Spearman rho| >= 0.7 with p < 0.05 over all "
-              "loads and seeds; classification is confirmed when the cross-validated accuracy beats chance by 0.25.",
-              "", "## Current against vibration", "", _table_md(classification), "",
+    lines += ["", f"Test of a trend: Jonckheere-Terpstra over the crack levels, two-sided, the noise seeds as "
+              f"replicates, exact p-values (a seeded permutation test where values tie; printed as bounds, "
+              f"never 0), per channel, SNR and load; the family of the {cfg.K} VMD modes x {len(FEATURES)} features "
+              f"of each is Holm-corrected, alpha = {ALPHA:g}. A claim is confirmed in a condition when its "
+              f"feature's smallest Holm-adjusted p is below alpha in the paper's direction. Effect size: "
+              f"Spearman rho with a 95 % bootstrap interval over the seeds. Not testable: fewer than "
+              f"{MIN_REPLICATES} seeds per crack level (the noise-free baseline has one), or a family whose "
+              "most extreme possible outcome cannot reach alpha after Holm. Classification is confirmed when "
+              "the cross-validated accuracy beats chance by 0.25 with at least "
+              f"{MIN_REPLICATES} samples per crack level. All tests: `statistics.csv`.", ""]
+    noise = tables["noise_levels"]
+    if not noise.empty:
+        lines += ["## Noise levels, both ways", "",
+                  "The SNR each record got, measured on the signal as given (`snr_as_given_db`, the seed paper's "
+                  "convention) and on its fluctuating part (`snr_fluctuating_db`, mean removed), mean over seeds "
+                  "and cases; `snr_reference` is the convention the noise was scaled by.", "",
+                  _table_md(noise, ".1f"), ""]
+    det = tables["detection_summary"]
+    if not det.empty:
+        lines += ["## Detection of each crack level (AUC, healthy against the level, over seeds)", "",
+                  "Per method (VMD mode x feature, oriented in the direction a crack is expected to move it), the "
+                  "area under the ROC curve; `n_detecting` of `n_methods` reach AUC >= 0.9. The best method is "
+                  "chosen after seeing the data, so its AUC is optimistic. All values: `detection.csv`.", "",
+                  _table_md(det, ".2f"), ""]
+    lines += ["## Current against vibration", "", _table_md(classification), "",
               f"![comparison]({written['comparison'].relative_to(out).as_posix()})", "", "## Figures", ""]
     for key, path in written.items():
         if key != "comparison":
             lines += [f"### {path.stem.replace('_', ' ')}", "", f"![{key}]({path.relative_to(out).as_posix()})", ""]
     lines += ["## Tables", "", "`features.csv` (every feature of every mode, case, channel, SNR and seed), "
               "`summary.csv` (mean and sd over seeds), `separation.csv` (rank correlations), "
+              "`statistics.csv` (trend tests, Holm, effect sizes), `detection.csv` and `detection_summary.csv` "
+              "(AUC per method and crack level), `noise_levels.csv` (SNR both ways), "
               "`classification.csv` (classifier accuracy)."]
     report = out / "report.md"
     report.write_text("\n".join(lines) + "\n")
-    return {"report": report, "summary": summary, "separation": separation, "classification": classification,
-            "figures": written}
+    return {"report": report, **tables, "figures": written}
