@@ -499,31 +499,37 @@ def conclusions(trend: pd.DataFrame, classification: pd.DataFrame) -> list:
         for channel in ("vibration", "current"):
             status, text = trend_claim(trend, feature, channel, expected)
             out.append((f"The {label} of the VMD-TSA signals {expected} with crack depth ({channel})", status, text))
+    chaotic = classification[classification["feature_set"] == "chaotic (LE, CD)"] if len(classification) else classification
     for channel in ("vibration", "current"):
-        g = classification[(classification["channel"] == channel) & (classification["feature_set"] == "chaotic (LE, CD)")]
+        g = chaotic[chaotic["channel"] == channel] if len(chaotic) else chaotic
         claim = f"LE and CD tell the crack levels apart ({channel})"
-        if g.empty or g["accuracy"].isna().all():
-            out.append((claim, "not testable", classifier_missing_reason(g if not g.empty else classification)))
+        g = g.dropna(subset=["accuracy"]) if len(g) else g
+        g = g[g["n_samples"] / g["n_classes"] >= MIN_REPLICATES] if len(g) else g
+        if g.empty:
+            out.append((claim, "not testable", f"no SNR with cross-validated accuracies on >= {MIN_REPLICATES} "
+                        "samples per crack level (one per load x seed)" +
+                        (f"; {classifier_missing_reason(classification)}" if len(classification) else "")))
             continue
-        per_class = (g["n_samples"] / g["n_classes"]).min()
-        parts = [f"{r.accuracy:.2f} +- {r.accuracy_sd:.2f} at {snr_label(r.snr_db)} (chance {r.chance:.2f})"
-                 for r in g.itertuples()]
-        if per_class < MIN_REPLICATES:
-            out.append((claim, "not testable", f"{per_class:g} samples per crack level, fewer than "
-                        f"{MIN_REPLICATES} (descriptive: accuracy " + "; ".join(parts) + ")"))
-            continue
+        parts = [f"{r.accuracy:.2f} +- {r.accuracy_sd:.2f} at {snr_label(r.snr_db)} (chance {r.chance:.2f}, "
+                 f"{r.n_samples / r.n_classes:g} per level)" for r in g.itertuples()]
         ok = (g["accuracy"] > g["chance"] + 0.25).all()
         out.append((claim, "confirmed" if ok else "not confirmed", "cross-validated accuracy " + "; ".join(parts)))
-    g = classification[classification["feature_set"] == "chaotic (LE, CD)"].dropna(subset=["accuracy"])
-    if not g.empty and {"vibration", "current"} <= set(g["channel"]):
-        v = g[g["channel"] == "vibration"]["accuracy"].mean()
-        c = g[g["channel"] == "current"]["accuracy"].mean()
-        per_class = (g["n_samples"] / g["n_classes"]).min()
-        status = ("not testable" if per_class < MIN_REPLICATES else
-                  ("confirmed" if c >= v - 0.1 else "not confirmed"))
-        out.append(("Current-based diagnosis is comparable to vibration-based diagnosis", status,
-                    f"mean CV accuracy over the SNRs: current {c:.2f}, vibration {v:.2f}, "
-                    f"{per_class:g} samples per crack level"))
+    g = chaotic.dropna(subset=["accuracy"]) if len(chaotic) else chaotic
+    g = g[g["n_samples"] / g["n_classes"] >= MIN_REPLICATES] if len(g) else g
+    claim = "Current-based diagnosis is comparable to vibration-based diagnosis"
+    if g.empty or not {"vibration", "current"} <= set(g["channel"]):
+        out.append((claim, "not testable", "no SNR where both channels have cross-validated accuracies"))
+    else:
+        acc = {ch: g[g["channel"] == ch]["accuracy"].mean() for ch in ("vibration", "current")}
+        beats = {ch: bool((g[g["channel"] == ch]["accuracy"] > g[g["channel"] == ch]["chance"] + 0.25).any())
+                 for ch in acc}
+        if not any(beats.values()):
+            status, why = "not confirmed", "neither channel beats chance by 0.25 at any SNR"
+        else:
+            status = "confirmed" if beats["current"] and acc["current"] >= acc["vibration"] - 0.1 else "not confirmed"
+            why = f"channels beating chance by 0.25: {[ch for ch, b in beats.items() if b]}"
+        out.append((claim, status, f"mean CV accuracy over the SNRs: current {acc['current']:.2f}, vibration "
+                    f"{acc['vibration']:.2f} (chance {g['chance'].iloc[0]:.2f}); {why}"))
     return out
 
 
@@ -641,7 +647,8 @@ def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
         lines += ["## Detection of each crack level (AUC, healthy against the level, over seeds)", "",
                   "Per method (VMD mode x feature, oriented in the direction a crack is expected to move it), the "
                   "area under the ROC curve; `n_detecting` of `n_methods` reach AUC >= 0.9. The best method is "
-                  "chosen after seeing the data, so its AUC is optimistic. All values: `detection.csv`.", "",
+                  "chosen after seeing the data, so its AUC is optimistic. A noise-free record is deterministic (one per "
+                  "case, `n_seeds` = 1): its AUC is 0 or 1, the features differ or not. All values: `detection.csv`.", "",
                   _table_md(det, ".2f"), ""]
     lines += ["## Current against vibration", "", _table_md(classification), "",
               f"![comparison]({written['comparison'].relative_to(out).as_posix()})", "", "## Figures", ""]

@@ -101,3 +101,14 @@ def test_study_json_is_strict_json(tmp_path):
     d = StudyConfig(output_dir=tmp_path, snrs_db=(-10.0, 10.0, np.inf)).to_json()
     text = json.dumps(d, allow_nan=False)          # raises on inf/nan
     assert json.loads(text)["snrs_db"] == [-10.0, 10.0, "inf"]
+
+
+def test_channels_both_at_chance_are_not_called_comparable():
+    """The old report called current 'comparable' to vibration when both classifiers sat below chance."""
+    rows = [dict(channel=ch, snr_db=10.0, feature_set="chaotic (LE, CD)", accuracy=0.22, accuracy_sd=0.1,
+                 chance=1 / 3, n_samples=9, n_classes=3, n_features=6, cv_folds=3) for ch in ("vibration", "current")]
+    claims = {c: (s, t) for c, s, t in conclusions(trend_table(feature_table(seeds=range(3)), n_boot=100),
+                                                    pd.DataFrame(rows))}
+    status, text = claims["Current-based diagnosis is comparable to vibration-based diagnosis"]
+    assert status == "not confirmed" and "neither channel" in text
+    assert claims["LE and CD tell the crack levels apart (current)"][0] == "not confirmed"
