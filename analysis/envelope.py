@@ -6,6 +6,15 @@ optionally band-pass the signal around the excited resonance, take the magnitude
 (``scipy.signal.hilbert``) as the envelope, remove the envelope's mean, and take its single-sided
 amplitude spectrum ``2 |X_k| / N`` (``|X_k| / N`` at 0 Hz and at the Nyquist frequency).
 
+Envelope order amplitudes (:func:`envelope_order_amplitudes`): the envelope is averaged synchronously
+with the shaft (TSA by angular resampling on the shaft angle, :func:`cemg.analysis.tsa.tsa`), and the
+amplitudes of shaft orders ``1 .. n`` are read from the averaged revolution's DFT (``2 |X_q| / P``; a
+revolution of ``P`` points holds order ``q`` in bin ``q`` exactly). A localised tooth fault modulates the
+mesh vibration once per revolution, so it appears at the shaft orders of the envelope (McFadden & Smith,
+"A signal processing technique for detecting local defects in a gear from the signal average of the
+vibration", Proc. IMechE C 199, 1985; Randall 2011, ch. 5); the averaging in the angle domain removes what
+is not synchronous with the shaft (the supply line of a current, the other shaft).
+
 Choices: the band-pass is a zero-phase Butterworth filter (``scipy.signal.sosfiltfilt``; the magnitude
 response is the square of an order-``filter_order`` Butterworth), where MATLAB uses an FIR design; no
 window is applied to the envelope (rectangular), so amplitudes of bin-centred components are exact.
@@ -15,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal as _sig
 
-__all__ = ["envelope", "envelope_spectrum"]
+__all__ = ["envelope", "envelope_spectrum", "envelope_order_amplitudes"]
 
 
 def _checks(x, fs, band, filter_order):
@@ -80,3 +89,23 @@ def envelope_spectrum(x, fs, *, band=None, filter_order=4):
     amp = np.abs(np.fft.rfft(env)) / n
     amp[1:(n + 1) // 2] *= 2.0
     return np.fft.rfftfreq(n, d=1.0 / float(fs)), amp
+
+
+def envelope_order_amplitudes(x, fs, angle, *, orders=3, band=None, filter_order=4, points_per_rev=1000):
+    """Amplitudes of the shaft orders ``1 .. orders`` of the envelope of ``x`` (units of ``x``, peak).
+
+    ``angle``: the shaft angle at every sample, rad (unwrapped, increasing; ``mechanical.theta_p`` for
+    the pinion). ``band``: optional band-pass before the envelope, Hz (around the excited mesh harmonics
+    or resonance). The envelope is that of ``x - mean(x)`` (the static deflection of ``y_p`` is no
+    carrier: its Hilbert envelope would be the offset itself). The mean-removed envelope is averaged over the whole revolutions (``points_per_rev``
+    points each) and the DFT amplitudes at orders ``1 .. orders`` returned as an array.
+    """
+    from .indicators import mesh_harmonic_amplitudes
+    from .tsa import tsa
+
+    if isinstance(orders, bool) or not isinstance(orders, (int, np.integer)) or not 1 <= orders < points_per_rev // 2:
+        raise ValueError(f"orders = {orders!r}; allowed an integer in [1, points_per_rev / 2 = {points_per_rev // 2})")
+    xa = np.asarray(x, dtype=float)
+    env = envelope(xa - xa.mean(), fs, band=band, filter_order=filter_order)   # a static offset is no carrier
+    avg = tsa(env - env.mean(), fs, angle=angle, points_per_rev=points_per_rev).average
+    return mesh_harmonic_amplitudes(avg, 1, n_harmonics=int(orders))

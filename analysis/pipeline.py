@@ -23,11 +23,12 @@ import numpy as np
 import pandas as pd
 
 from . import chaos, indicators
-from .noise import awgn
+from .noise import awgn, snr_both_ways
 from .tsa import tsa, tsa_difference, tsa_residual
 from .vmd import vmd
 
-__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal"]
+__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal", "add_noise",
+           "analyse_methods"]
 
 #: VMD settings of the chain: MATLAB's ``vmd`` defaults for the penalty (``PenaltyFactor = 1000``, i.e.
 #: vmdpy ``alpha = 8 pi^2 * 1000``: modes about 0.0036 fs = 360 Hz wide at 100 kHz, one mesh harmonic with
@@ -96,7 +97,39 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     )
 
 
-def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5, vmd_options=None,
+def add_noise(x, snr_db, *, seed, remove_mean=False, snr_reference=None):
+    """``x`` with white noise at ``snr_db`` (None: unchanged) and the columns that state it:
+    ``snr_reference`` and the SNR of the added noise both ways (:func:`cemg.analysis.noise.snr_both_ways`)."""
+    ref = "fluctuating" if remove_mean and snr_reference is None else (snr_reference or "as_given")
+    if snr_db is None:
+        return x, dict(snr_reference=ref, snr_as_given_db=np.inf, snr_fluctuating_db=np.inf)
+    y = awgn(x, snr_db, seed=int(seed), remove_mean=remove_mean, reference=snr_reference)
+    both = snr_both_ways(x, y)
+    return y, dict(snr_reference=ref, snr_as_given_db=both["as_given_db"], snr_fluctuating_db=both["fluctuating_db"])
+
+
+def analyse_methods(x, fs, angle, *, snr_db=None, seed=0, snr_reference=None, mesh_order, supply_freq_hz=None,
+                    channel=None, **options):
+    """The diagnosis methods beside LE/CD (:func:`cemg.analysis.methods.diagnosis_methods`) on one record
+    with noise added as :func:`analyse_signal` adds it (the same ``seed`` gives the same noise): a one-row
+    DataFrame with the features, the noise columns and the settings. ``options`` go to
+    ``diagnosis_methods`` (``n_orders``, ``mcsa_k``, ``window``, ``points_per_rev``)."""
+    from .methods import diagnosis_methods
+
+    xa = np.asarray(x, dtype=float)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an integer (got {seed!r})")
+    y, noise = add_noise(xa, snr_db, seed=seed, snr_reference=snr_reference)
+    feats = diagnosis_methods(y, fs, angle, mesh_order=mesh_order, supply_freq_hz=supply_freq_hz, **options)
+    row = dict(channel=channel, snr_db=np.nan if snr_db is None else float(snr_db), **noise, seed=int(seed),
+               **feats, mesh_order=int(mesh_order), supply_freq_hz=np.nan if supply_freq_hz is None else
+               float(supply_freq_hz), mcsa_window=options.get("window", "chebwin"), fs=float(fs),
+               n_samples=int(xa.size), record_s=xa.size / float(fs))
+    return pd.DataFrame([row])
+
+
+def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, snr_reference=None, K=5,
+                   vmd_options=None,
                    points_per_rev=4000, mesh_order, n_sidebands=1, lyap_options=None,
                    corr_options=None, channel=None, return_decomposition=False):
     """Run the chain on one signal; one table row per VMD mode.
@@ -114,7 +147,11 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
     seed : int
         Seed of the noise (and of the VMD initialisation if ``init=2``).
     remove_mean : bool, default False
-        Measure the signal power for the SNR with the mean removed.
+        Measure the signal power for the SNR with the mean removed (= ``snr_reference="fluctuating"``).
+    snr_reference : {"as_given", "fluctuating"}, optional
+        What ``snr_db`` is relative to (:mod:`cemg.analysis.noise`); default "as_given". The table
+        records it (``snr_reference``) and the SNR of the added noise both ways (``snr_as_given_db``,
+        ``snr_fluctuating_db``; inf without noise).
     K : int, default 5
         Number of VMD modes.
     vmd_options : dict, optional
@@ -160,7 +197,7 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
     lo = _merge(LYAP_DEFAULTS, lyap_options, "lyap_options")
     co = _merge(CORR_DEFAULTS, corr_options, "corr_options")
 
-    y = xa if snr_db is None else awgn(xa, snr_db, seed=int(seed), remove_mean=remove_mean)
+    y, noise = add_noise(xa, snr_db, seed=seed, remove_mean=remove_mean, snr_reference=snr_reference)
     dec = vmd(y, fs, K=K, seed=int(seed), **vo)
     n_used = dec.modes.shape[1]
     rows, averages = [], []
@@ -171,7 +208,8 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
                                 shaft_freq_hz=ta.shaft_freq_hz, lyap_options=lo, corr_options=co)
         rows.append(dict(
             channel=channel, snr_db=np.nan if snr_db is None else float(snr_db),
-            snr_power="mean_removed" if remove_mean else "measured", seed=int(seed), mode=k,
+            snr_power="mean_removed" if noise["snr_reference"] == "fluctuating" else "measured", **noise,
+            seed=int(seed), mode=k,
             centre_freq_hz=float(dec.centre_freqs_hz[k]),
             **feats,
             vmd_n_iter=dec.n_iter, vmd_converged=dec.converged, vmd_u_diff=dec.u_diff,

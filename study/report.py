@@ -98,7 +98,8 @@ def classification_table(features: pd.DataFrame) -> pd.DataFrame:
 #: crack depth; the condition indicators rise with a localised fault (Zakrajsek et al. 1993; Lebold et al.
 #: 2000). The AUC is oriented by it before the data are seen, so that no direction is picked afterwards.
 EXPECTED_DIRECTION = {"le_per_rev": -1, "cd": -1, "rms": +1, "kurtosis": +1, "crest_factor": +1, "fm0": +1,
-                      "fm4": +1, "na4": +1, "m6a": +1, "m8a": +1}
+                      "fm4": +1, "na4": +1, "m6a": +1, "m8a": +1}   # any other feature (the methods of
+#: cemg.analysis.methods: TSA indicators, order amplitudes, sideband levels in dBc): +1, a crack raises it
 CONDITION = ["channel", "snr_db", "snr_reference", "load"]
 
 
@@ -158,14 +159,17 @@ def trend_table(features: pd.DataFrame, *, features_tested=FEATURES, alpha: floa
 
 def detection_table(features: pd.DataFrame, *, features_scored=FEATURES, n_boot: int = 2000,
                     seed: int = 0) -> pd.DataFrame:
-    """Detection of each crack level by each method (VMD mode x feature): the AUC of the ROC curve of the
+    """Detection of each crack level by each method (VMD mode x feature, or the features of a table without
+    modes such as :func:`cemg.analysis.pipeline.analyse_methods`): the AUC of the ROC curve of the
     healthy case against that crack level over the seeds, per condition, the feature oriented by
     :data:`EXPECTED_DIRECTION` (AUC 1: every cracked record beyond every healthy one in the expected
     direction; 0.5: chance), with a 95 % percentile bootstrap interval over the seeds."""
     from cemg.analysis import statistics as st
 
+    keys = CONDITION + (["mode"] if "mode" in features.columns else [])
+    features_scored = [f for f in features_scored if f in features.columns]
     rows = []
-    for cond, g in _with_reference(features).groupby(CONDITION + ["mode"], sort=True):
+    for cond, g in _with_reference(features).groupby(keys, sort=True):
         levels = sorted(g["crack_pct"].unique())
         if len(levels) < 2:
             continue
@@ -181,7 +185,7 @@ def detection_table(features: pd.DataFrame, *, features_scored=FEATURES, n_boot:
                     stat = (lambda lev, v, c=crack: st.auc_rows(lev, v, healthy=healthy, cracked=c))
                     a, lo, hi = st.bootstrap_ci(x, y, stat, n_boot=n_boot, seed=seed) if min(n_h, n_c) >= 2 \
                         else (float(stat(x, y[None, :])[0]), np.nan, np.nan)
-                rows.append(dict(zip(CONDITION + ["mode"], cond), feature=f, direction=sign, crack_pct=crack,
+                rows.append(dict(zip(keys, cond), feature=f, direction=sign, crack_pct=crack,
                                  healthy_pct=healthy, auc=a, auc_ci_low=lo, auc_ci_high=hi, n_healthy=n_h,
                                  n_cracked=n_c))
     return pd.DataFrame(rows)

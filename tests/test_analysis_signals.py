@@ -10,7 +10,7 @@ import pytest
 from cemg.analysis.envelope import envelope, envelope_spectrum
 from cemg.analysis.sampling import sampling_rate
 from cemg.cosim.results import ResultsFileError, read_results as load_results
-from cemg.analysis.noise import awgn, measured_snr_db, signal_power
+from cemg.analysis.noise import awgn, measured_snr_db, reference_offset_db, signal_power, snr_both_ways
 
 
 # ---------------------------------------------------------------------------------- awgn
@@ -33,6 +33,37 @@ def test_awgn_mean_removed_power():
     assert signal_power(y - x) == pytest.approx(signal_power(x, remove_mean=True), rel=0.02)
     assert measured_snr_db(x, y, remove_mean=True) == pytest.approx(0.0, abs=0.05)
     assert measured_snr_db(x, awgn(x, 0.0, seed=1)) == pytest.approx(0.0, abs=0.05)
+
+
+def test_noise_stated_both_ways_on_a_static_deflection_and_on_a_zero_mean_signal():
+    """A y_p-like signal (mean -6.0e-8 m, fluctuation 6.5e-9 m RMS): the two conventions differ by
+    10 log10((m^2 + s^2) / s^2) = 19.3 dB, so +10 dB as given is -9.3 dB on the fluctuation; on a zero-mean
+    current both say the same. The noise actually added reads back both ways."""
+    rng = np.random.default_rng(0)
+    m, s = -6.0e-8, 6.5e-9
+    y_p = m + s * np.sqrt(2) * np.sin(np.linspace(0, 3000, 200_000) + 0.1 * rng.standard_normal(200_000))
+    s_meas = np.std(y_p)
+    offset = reference_offset_db(y_p)
+    assert offset == pytest.approx(10 * np.log10((np.mean(y_p) ** 2 + s_meas ** 2) / s_meas ** 2), rel=1e-9)
+    assert offset == pytest.approx(19.3, abs=0.1)
+    as_given = snr_both_ways(y_p, awgn(y_p, 10.0, seed=1, reference="as_given"))
+    assert as_given["as_given_db"] == pytest.approx(10.0, abs=0.05)
+    assert as_given["fluctuating_db"] == pytest.approx(10.0 - offset, abs=0.05)
+    fluct = snr_both_ways(y_p, awgn(y_p, 10.0, seed=1, reference="fluctuating"))
+    assert fluct["fluctuating_db"] == pytest.approx(10.0, abs=0.05)
+    np.testing.assert_array_equal(awgn(y_p, 10.0, seed=1, reference="fluctuating"),
+                                  awgn(y_p, 10.0, seed=1, remove_mean=True))       # the older spelling
+    i_as = 8.2 * np.sin(2 * np.pi * 50 * np.arange(200_000) / 1e5)
+    both = snr_both_ways(i_as, awgn(i_as, -10.0, seed=2))
+    assert reference_offset_db(i_as) == pytest.approx(0.0, abs=1e-6)
+    assert both["as_given_db"] == pytest.approx(both["fluctuating_db"], abs=1e-4)
+    assert snr_both_ways(i_as, i_as) == {"as_given_db": np.inf, "fluctuating_db": np.inf}
+    with pytest.raises(ValueError, match="reference = 'mean'"):
+        awgn(i_as, 10.0, seed=0, reference="mean")
+    with pytest.raises(ValueError, match="contradicts"):
+        awgn(i_as, 10.0, seed=0, reference="as_given", remove_mean=True)
+    with pytest.raises(ValueError, match="no fluctuating part"):
+        reference_offset_db(np.full(10, 2.0))
 
 
 def test_awgn_complex_and_shape():
