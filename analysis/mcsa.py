@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import get_window
 
-__all__ = ["WINDOWS", "line_amplitudes", "sideband_levels", "remove_line"]
+__all__ = ["WINDOWS", "line_amplitudes", "sideband_levels", "remove_line", "min_record_s"]
 
 #: window -> (scipy window spec, main-lobe half-width in bins summed for an amplitude)
 WINDOWS = {"hann": ("hann", 2), "flattop": ("flattop", 5), "chebwin": (("chebwin", 200), 8)}
@@ -81,6 +81,14 @@ def line_amplitudes(x, fs, freqs_hz, *, window="hann"):
     return amp, np.array(floors)
 
 
+def min_record_s(shaft_freq_hz, window="hann") -> float:
+    """Shortest record, s, whose resolution separates the sidebands ``f_p`` apart: three main lobes of the
+    window (``3 (half-width + 1)`` bins) between neighbours."""
+    if window not in WINDOWS:
+        raise ValueError(f"window = {window!r}; allowed {sorted(WINDOWS)}")
+    return 3 * (WINDOWS[window][1] + 1) / float(shaft_freq_hz)
+
+
 def sideband_levels(current, fs, *, supply_freq_hz, shaft_freq_hz, k=(1, 2, 3), window="hann"):
     """The sidebands ``f_s +- k f_p`` of the supply line in a stator current record, in dB re the line.
 
@@ -114,11 +122,10 @@ def sideband_levels(current, fs, *, supply_freq_hz, shaft_freq_hz, k=(1, 2, 3), 
     if ks.size == 0 or np.any(ks < 1):
         raise ValueError(f"k must be positive sideband orders (got {k!r})")
     res = fs / a.size
-    need = 3 * (WINDOWS[window][1] + 1) * res
-    if shaft_freq_hz < need:
+    if a.size / fs < min_record_s(shaft_freq_hz, window):
         raise ValueError(f"the record is too short to separate the sidebands: resolution {res:g} Hz, the "
-                         f"{window!r} lobes need shaft_freq_hz >= {need:g} Hz (got {shaft_freq_hz:g}); use a "
-                         f"record longer than {3 * (WINDOWS[window][1] + 1) / shaft_freq_hz:g} s")
+                         f"{window!r} lobes need shaft_freq_hz >= {3 * (WINDOWS[window][1] + 1) * res:g} Hz (got "
+                         f"{shaft_freq_hz:g}); use a record longer than {min_record_s(shaft_freq_hz, window):g} s")
     lower = supply_freq_hz - ks * shaft_freq_hz
     freqs = np.concatenate([[supply_freq_hz], lower, supply_freq_hz + ks * shaft_freq_hz])
     # a lower sideband at or below a few bins above 0 Hz (f_s - 2 f_p = 0.7 Hz for 50 Hz and 24.6 Hz) is no

@@ -16,7 +16,9 @@ a condition-monitoring engineer would use, scored later by the AUC of healthy ag
   orders 1 .. n (:func:`cemg.analysis.envelope.envelope_order_amplitudes`), units of the signal;
 * for the current only (``supply_freq_hz`` given): MCSA (:mod:`cemg.analysis.mcsa`): the sidebands
   ``f_s +- k f_p`` in dBc (``mcsa_lower_k_db``, ``mcsa_upper_k_db``; ``mcsa_sideband_db`` = the stronger
-  first sideband, the practitioners' reading) and the local floor beside it (``mcsa_floor_db``).
+  first sideband, the practitioners' reading) and the local floor beside it (``mcsa_floor_db``). A record
+  too short to resolve the sidebands (:func:`cemg.analysis.mcsa.min_record_s`, 1.1 s at 24.9 Hz with the
+  Dolph-Chebyshev window) gets NaN there and ``mcsa_readable = 0``: it is no MCSA record.
 
 ``f_p`` is the mean pinion frequency over the record, from the angle.
 """
@@ -26,7 +28,7 @@ import numpy as np
 
 from . import indicators
 from .envelope import envelope_order_amplitudes
-from .mcsa import remove_line, sideband_levels
+from .mcsa import min_record_s, remove_line, sideband_levels
 from .tsa import tsa, tsa_difference, tsa_residual
 
 __all__ = ["diagnosis_methods", "method_names"]
@@ -34,12 +36,14 @@ __all__ = ["diagnosis_methods", "method_names"]
 
 def method_names(*, current: bool, n_orders: int = 3, mcsa_k=(1, 2), scored=False) -> list:
     """The feature names :func:`diagnosis_methods` returns for a channel, in its order; ``scored=True``
-    leaves out ``mcsa_floor_db``, which is the reference a sideband is read against, not a method."""
+    leaves out ``mcsa_floor_db`` (the reference a sideband is read against) and ``mcsa_readable``, which are
+    no methods."""
     names = ["tsa_kurtosis", "tsa_fm4", "tsa_na4"] + [f"tsa_order_{q}" for q in range(1, n_orders + 1)]
     names += [f"env_order_{q}" for q in range(1, n_orders + 1)]
     if current:
         names += ["mcsa_sideband_db"] + ([] if scored else ["mcsa_floor_db"])
         names += [f"mcsa_{side}_{k}_db" for k in mcsa_k for side in ("lower", "upper")]
+        names += [] if scored else ["mcsa_readable"]
     return names
 
 
@@ -73,8 +77,12 @@ def diagnosis_methods(x, fs, angle, *, mesh_order, supply_freq_hz=None, n_orders
     if isinstance(n_orders, bool) or not isinstance(n_orders, (int, np.integer)) or n_orders < 1:
         raise ValueError(f"n_orders = {n_orders!r}; allowed an integer >= 1")
     out = {}
-    if supply_freq_hz is not None:
-        f_p = (th[-1] - th[0]) / (2 * np.pi) * fs / (a.size - 1)
+    f_p = (th[-1] - th[0]) / (2 * np.pi) * fs / (a.size - 1)
+    if supply_freq_hz is not None and a.size / fs < min_record_s(f_p, window):
+        out = dict.fromkeys([n for n in method_names(current=True, n_orders=n_orders, mcsa_k=mcsa_k)
+                             if n.startswith("mcsa_")], np.nan)
+        out["mcsa_readable"] = 0
+    elif supply_freq_hz is not None:
         sb = sideband_levels(a, fs, supply_freq_hz=supply_freq_hz, shaft_freq_hz=f_p, k=mcsa_k, window=window)
         first = [sb["lower_db"][0], sb["upper_db"][0]]
         pick = int(np.nanargmax(first))
@@ -83,6 +91,7 @@ def diagnosis_methods(x, fs, angle, *, mesh_order, supply_freq_hz=None, n_orders
         for i, k in enumerate(sb["k"]):
             out[f"mcsa_lower_{k}_db"] = float(sb["lower_db"][i])
             out[f"mcsa_upper_{k}_db"] = float(sb["upper_db"][i])
+        out["mcsa_readable"] = 1
     signal = a if supply_freq_hz is None else remove_line(a, fs, supply_freq_hz=supply_freq_hz)[0]
     avg = tsa(signal, fs, angle=th, points_per_rev=points_per_rev).average
     orders = indicators.mesh_harmonic_amplitudes(avg, 1, n_harmonics=int(n_orders))

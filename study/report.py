@@ -33,11 +33,11 @@ import pandas as pd
 
 FEATURES = ("le_per_rev", "cd", "rms", "kurtosis", "crest_factor", "fm0", "fm4", "na4", "m6a", "m8a")
 CHAOTIC = ("le_per_rev", "cd")
-GROUP = ["load", "crack_pct", "channel", "snr_db", "mode"]
+GROUP = ["load", "crack_pct", "channel", "snr_db", "snr_reference", "mode"]
 
 
 def summary_table(features: pd.DataFrame) -> pd.DataFrame:
-    agg = features.groupby(GROUP, sort=True)[list(FEATURES)].agg(["mean", "std", "count"])
+    agg = _with_reference(features).groupby(GROUP, sort=True)[list(FEATURES)].agg(["mean", "std", "count"])
     agg.columns = [f"{f}_{s}" for f, s in agg.columns]
     return agg.reset_index()
 
@@ -46,9 +46,10 @@ def separation_table(features: pd.DataFrame) -> pd.DataFrame:
     from scipy.stats import spearmanr
 
     rows = []
+    features = _with_reference(features)
     for load in ["all", *sorted(features["load"].unique())]:
         sub = features if load == "all" else features[features["load"] == load]
-        for (channel, snr, mode), g in sub.groupby(["channel", "snr_db", "mode"], sort=True):
+        for (channel, snr, ref, mode), g in sub.groupby(["channel", "snr_db", "snr_reference", "mode"], sort=True):
             for f in FEATURES:
                 x, y = g["crack_pct"].to_numpy(float), g[f].to_numpy(float)
                 ok = np.isfinite(y)
@@ -56,7 +57,7 @@ def separation_table(features: pd.DataFrame) -> pd.DataFrame:
                     rho, p = np.nan, np.nan
                 else:
                     rho, p = spearmanr(x[ok], y[ok])
-                rows.append(dict(load=load, channel=channel, snr_db=snr, mode=mode, feature=f,
+                rows.append(dict(load=load, channel=channel, snr_db=snr, snr_reference=ref, mode=mode, feature=f,
                                  spearman_rho=float(rho), p_value=float(p), n=int(ok.sum())))
     return pd.DataFrame(rows)
 
@@ -73,7 +74,7 @@ def classification_table(features: pd.DataFrame) -> pd.DataFrame:
     from sklearn.preprocessing import StandardScaler
 
     rows = []
-    for (channel, snr), g in features.groupby(["channel", "snr_db"], sort=True):
+    for (channel, snr, ref), g in _with_reference(features).groupby(["channel", "snr_db", "snr_reference"], sort=True):
         for set_name, cols in (("chaotic (LE, CD)", CHAOTIC), ("all features", FEATURES)):
             wide = g.pivot_table(index=["load", "crack_pct", "seed"], columns="mode", values=list(cols))
             wide = wide.dropna(axis=1)
@@ -86,7 +87,7 @@ def classification_table(features: pd.DataFrame) -> pd.DataFrame:
                 cv = StratifiedKFold(n_splits=k, shuffle=True, random_state=0)
                 scores = cross_val_score(model, wide.to_numpy(), y, cv=cv)
                 acc, acc_sd = float(scores.mean()), float(scores.std())
-            rows.append(dict(channel=channel, snr_db=snr, feature_set=set_name, accuracy=acc, accuracy_sd=acc_sd,
+            rows.append(dict(channel=channel, snr_db=snr, snr_reference=ref, feature_set=set_name, accuracy=acc, accuracy_sd=acc_sd,
                              chance=1.0 / max(classes.size, 1), n_samples=int(y.size), n_classes=int(classes.size),
                              n_features=int(wide.shape[1]), cv_folds=k))
     return pd.DataFrame(rows)
@@ -193,9 +194,11 @@ def detection_table(features: pd.DataFrame, *, features_scored=FEATURES, n_boot:
 
 # ---------------------------------------------------------------------------------------------- figures
 
-def snr_label(snr_db: float) -> str:
-    """'+10 dB', or 'noise-free' for the +inf baseline."""
-    return "noise-free" if snr_db == np.inf else f"{snr_db:+g} dB"
+def snr_label(snr_db: float, reference: str | None = None) -> str:
+    """'+10 dB', '+10 dB (as given)' with the noise convention, or 'noise-free' for the +inf baseline."""
+    if snr_db == np.inf:
+        return "noise-free"
+    return f"{snr_db:+g} dB" + (f" ({reference.replace('_', ' ')})" if reference else "")
 
 
 def _plt():
@@ -226,7 +229,8 @@ def fig_feature_bars(summary: pd.DataFrame, feature: str, channel: str, path: Pa
                 ax.bar(np.arange(len(modes)) + (c - (len(cracks) - 1) / 2) * width, gc[f"{feature}_mean"],
                        width, yerr=gc[f"{feature}_std"].fillna(0), capsize=2, label=f"{crack} %")
             ax.set_xticks(np.arange(len(modes)), [f"IMF{m + 1}" for m in modes])
-            ax.set_title(f"{channel}, {load}, SNR {snr_label(snr)}", fontsize=9)
+            ref = g["snr_reference"].iloc[0] if len(g) else None
+            ax.set_title(f"{channel}, {load}, SNR {snr_label(snr, ref)}", fontsize=9)
             ax.set_ylabel(label)
     axes[0][0].legend(title="crack", fontsize=7, title_fontsize=7)
     fig.tight_layout()
@@ -304,9 +308,11 @@ def decompose_examples(runs: dict, channels: dict, cfg, snr_db: float, seed: int
             table, dec = analyse_signal(df[col].to_numpy(), sampling_rate(df["time"].to_numpy()),
                                         df["mechanical.theta_p"].to_numpy(),
                                         snr_db=snr_db if np.isfinite(snr_db) else None, seed=seed, K=cfg.K,
+                                        snr_reference=getattr(cfg, "snr_reference", None),
                                         vmd_options=cfg.vmd_options, points_per_rev=cfg.points_per_rev,
                                         channel=name, mesh_order=mesh_order_of(meta), return_decomposition=True)
-            out[(name, crack)] = dict(dec, f=dec["centre_freqs_hz"], load=load, table=table, snr_db=snr_db)
+            out[(name, crack)] = dict(dec, f=dec["centre_freqs_hz"], load=load, table=table, snr_db=snr_db,
+                                      snr_reference=table["snr_reference"].iloc[0])
     return out
 
 
@@ -324,8 +330,8 @@ def fig_vmd_modes(ex: dict, channel: str, path: Path, span_s: float = 0.08) -> P
         axes[i + 1].plot(t, d["modes"][i, :n], lw=0.5)
         axes[i + 1].set_ylabel(f"IMF{i + 1}\n{d['f'][i]:.0f} Hz", fontsize=7)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"VMD of the {channel} signal, crack {crack} %, {d['load']}, SNR {snr_label(d['snr_db'])}",
-                 fontsize=9)
+    fig.suptitle(f"VMD of the {channel} signal, crack {crack} %, {d['load']}, "
+                 f"SNR {snr_label(d['snr_db'], d['snr_reference'])}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -346,7 +352,8 @@ def fig_tsa(ex: dict, channel: str, path: Path) -> Path:
     axes[0].legend(fontsize=7, ncol=len(cracks), title="crack", title_fontsize=7)
     axes[-1].set_xlabel("pinion angle (deg)")
     d = ex[(channel, cracks[0])]
-    fig.suptitle(f"TSA of the VMD modes, {channel}, {d['load']}, SNR {snr_label(d['snr_db'])}", fontsize=9)
+    fig.suptitle(f"TSA of the VMD modes, {channel}, {d['load']}, SNR {snr_label(d['snr_db'], d['snr_reference'])}",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -390,7 +397,7 @@ def fig_comparison(separation: pd.DataFrame, classification: pd.DataFrame, path:
     plt = _plt()
     sep = separation[separation["load"] == "all"].copy()
     sep["abs_rho"] = sep["spearman_rho"].abs()
-    best = sep.groupby(["channel", "snr_db", "feature"])["abs_rho"].max().reset_index()
+    best = sep.groupby(["channel", "snr_db", "snr_reference", "feature"])["abs_rho"].max().reset_index()
     snrs = sorted(best["snr_db"].unique())
     fig, axes = plt.subplots(1, len(snrs) + 1, figsize=(4.5 * (len(snrs) + 1), 3.6), squeeze=False)
     channels = sorted(best["channel"].unique())
@@ -402,14 +409,16 @@ def fig_comparison(separation: pd.DataFrame, classification: pd.DataFrame, path:
             ax.bar(np.arange(len(FEATURES)) + (c - (len(channels) - 1) / 2) * width, g["abs_rho"], width, label=ch)
         ax.set_xticks(np.arange(len(FEATURES)), FEATURES, rotation=60, fontsize=7)
         ax.set_ylim(0, 1.05)
-        ax.set_title(f"SNR {snr_label(snr)}: best |rank corr.| with crack", fontsize=9)
+        ref = best[best["snr_db"] == snr]["snr_reference"].iloc[0]
+        ax.set_title(f"SNR {snr_label(snr, ref)}: best |rank corr.| with crack", fontsize=9)
     axes[0][0].legend(fontsize=7)
     ax = axes[0][-1]
     labels = []
-    for i, ((ch, snr, fs), g) in enumerate(classification.groupby(["channel", "snr_db", "feature_set"], sort=True)):
+    for i, ((ch, snr, ref, fs), g) in enumerate(classification.groupby(["channel", "snr_db", "snr_reference",
+                                                                         "feature_set"], sort=True)):
         ax.bar(i, g["accuracy"].iloc[0], yerr=np.nan_to_num(g["accuracy_sd"].iloc[0]), capsize=2,
                color="C0" if ch == channels[0] else "C1")
-        labels.append(f"{ch}\n{snr_label(snr)}\n{fs.split(' ')[0]}")
+        labels.append(f"{ch}\n{snr_label(snr)}\n{'' if snr == np.inf else ref.replace('_', ' ')}\n{fs.split(' ')[0]}")
     if len(classification):
         ax.axhline(classification["chance"].iloc[0], color="k", lw=0.6, ls="--")
     if classification["accuracy"].isna().all():   # say why the panel is empty, never leave it blank
@@ -443,7 +452,7 @@ SNR_CONVENTION = {"as_given": "on the signal as given (MATLAB awgn 'measured')",
 
 
 def _condition_label(r) -> str:
-    return f"{snr_label(r['snr_db'])} ({r['snr_reference'].replace('_', ' ')}), {r['load']}"
+    return f"{snr_label(r['snr_db'], r['snr_reference'])}, {r['load']}"
 
 
 def trend_claim(trend: pd.DataFrame, feature: str, channel: str, expected: str) -> tuple:
@@ -514,8 +523,8 @@ def conclusions(trend: pd.DataFrame, classification: pd.DataFrame) -> list:
                         "samples per crack level (one per load x seed)" +
                         (f"; {classifier_missing_reason(classification)}" if len(classification) else "")))
             continue
-        parts = [f"{r.accuracy:.2f} +- {r.accuracy_sd:.2f} at {snr_label(r.snr_db)} (chance {r.chance:.2f}, "
-                 f"{r.n_samples / r.n_classes:g} per level)" for r in g.itertuples()]
+        parts = [f"{r.accuracy:.2f} +- {r.accuracy_sd:.2f} at {snr_label(r.snr_db, r.snr_reference)} "
+                 f"(chance {r.chance:.2f}, {r.n_samples / r.n_classes:g} per level)" for r in g.itertuples()]
         ok = (g["accuracy"] > g["chance"] + 0.25).all()
         out.append((claim, "confirmed" if ok else "not confirmed", "cross-validated accuracy " + "; ".join(parts)))
     g = chaotic.dropna(subset=["accuracy"]) if len(chaotic) else chaotic
@@ -587,17 +596,60 @@ def write_tables(features: pd.DataFrame, out: Path) -> dict:
     return tables
 
 
-def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
+def methods_auc_table(methods: pd.DataFrame, *, n_boot: int = 2000) -> pd.DataFrame:
+    """AUC of healthy against each crack level for every method beside LE/CD (the table of
+    :func:`cemg.analysis.pipeline.analyse_methods` rows over cases and seeds), per channel, SNR and load
+    (:func:`detection_table`; the sideband floor and the readability flag are no methods)."""
+    from cemg.analysis.methods import method_names
+
+    return detection_table(methods, features_scored=method_names(current=True, scored=True), n_boot=n_boot)
+
+
+def methods_auc_markdown(auc: pd.DataFrame) -> str:
+    """One line per channel x load x method, one column per SNR x crack level: the AUC, and its 95 %
+    interval where the seeds give one."""
+    if auc.empty:
+        return "no method rows"
+    a = auc.dropna(subset=["auc"]).copy()
+    a["column"] = [f"{snr_label(s, r)}, {c} %" for s, r, c in zip(a["snr_db"], a["snr_reference"], a["crack_pct"])]
+    a["cell"] = [f"{v:.2f}" + ("" if not np.isfinite(lo) else f" [{lo:.2f}, {hi:.2f}]")
+                 for v, lo, hi in zip(a["auc"], a["auc_ci_low"], a["auc_ci_high"])]
+    order = list(dict.fromkeys(a.sort_values(["snr_db", "crack_pct"])["column"]))
+    wide = a.pivot_table(index=["channel", "load", "feature"], columns="column", values="cell", aggfunc="first")
+    wide = wide.reindex(columns=order).fillna("").reset_index()
+    return _table_md(wide)
+
+
+def _chance_auc_note(auc: pd.DataFrame) -> str:
+    """How often a method without any effect reaches AUC = 1 on these class sizes: one of the C(n_h + n_c, n_c)
+    equally likely orders of the two samples puts every cracked value above every healthy one."""
+    from math import comb
+
+    a = auc.dropna(subset=["auc"])
+    a = a[(a["n_healthy"] > 1) & (a["n_cracked"] > 1)]
+    if a.empty:
+        return ""
+    n_h, n_c = int(a["n_healthy"].min()), int(a["n_cracked"].min())
+    p = 1 / comb(n_h + n_c, n_c)
+    return (f"With {n_h} healthy and {n_c} cracked records, a method with no effect reaches AUC = 1 with "
+            f"probability {p:.2g}, so among {a['feature'].nunique()} methods some will by chance.")
+
+
+def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path, methods: pd.DataFrame | None = None) -> dict:
     """Tables (:func:`write_tables`), figures and ``report.md`` of a study: a function of the feature table,
     the runs ``{(crack %, load): results path}`` (for the figures of the signals) and the settings ``cfg``
     (``loads``, ``cracks``, ``snrs_db``, ``channels``, ``seeds``, ``K``, ``points_per_rev``,
-    ``vmd_options``)."""
+    ``vmd_options``); ``methods``: the rows of the diagnosis methods beside LE/CD, scored into
+    ``methods_auc.csv`` and a section of the report."""
     from cemg.analysis.statistics import ALPHA, MIN_REPLICATES
 
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     tables = write_tables(features, out)
+    if methods is not None and len(methods):
+        tables["methods_auc"] = methods_auc_table(methods)
+        tables["methods_auc"].to_csv(out / "methods_auc.csv", index=False)
     summary, separation, classification = tables["summary"], tables["separation"], tables["classification"]
 
     written = {}
@@ -654,6 +706,15 @@ def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
                   "chosen after seeing the data, so its AUC is optimistic. A noise-free record is deterministic (one per "
                   "case, `n_seeds` = 1): its AUC is 0 or 1, the features differ or not. All values: `detection.csv`.", "",
                   _table_md(det, ".2f"), ""]
+    if "methods_auc" in tables:
+        lines += ["## Methods beside LE/CD: AUC of healthy against each crack level", "",
+                  "Per channel, load and method (`cemg.analysis.methods`: TSA kurtosis, FM4, NA4 and pinion-order "
+                  "amplitudes of the record's own TSA on the pinion angle, the current's after its supply line is "
+                  "fitted out; envelope order amplitudes; for the current the MCSA sideband f_s +- f_p in dBc, "
+                  "Dolph-Chebyshev window over the whole record), each oriented so that a crack raises it; 95 % "
+                  "bootstrap intervals over the seeds in brackets. " + _chance_auc_note(tables["methods_auc"]) +
+                  " All values: `methods_auc.csv`.", "",
+                  methods_auc_markdown(tables["methods_auc"]), ""]
     lines += ["## Current against vibration", "", _table_md(classification), "",
               f"![comparison]({written['comparison'].relative_to(out).as_posix()})", "", "## Figures", ""]
     for key, path in written.items():
@@ -662,7 +723,9 @@ def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path) -> dict:
     lines += ["## Tables", "", "`features.csv` (every feature of every mode, case, channel, SNR and seed), "
               "`summary.csv` (mean and sd over seeds), `separation.csv` (rank correlations), "
               "`statistics.csv` (trend tests, Holm, effect sizes), `detection.csv` and `detection_summary.csv` "
-              "(AUC per method and crack level), `noise_levels.csv` (SNR both ways), "
+              "(AUC per VMD mode x feature and crack level), `methods.csv` and `methods_auc.csv` (the methods "
+              "beside LE/CD and their AUC), "
+              "`noise_levels.csv` (SNR both ways), "
               "`classification.csv` (classifier accuracy)."]
     report = out / "report.md"
     report.write_text("\n".join(lines) + "\n")

@@ -32,6 +32,17 @@ def mesh_order_of(meta: dict, alias: str = "mechanical") -> int:
     return int(values["Z_p"])
 
 
+def supply_freq_of(meta: dict, alias: str = "electrical") -> float:
+    """The supply frequency ``f_s`` of a run (Hz), from the parameter values of its motor FMU; a run without
+    it is an error, never a silent 50 Hz."""
+    fmu = meta.get("fmus", {}).get(alias, {})
+    values = {**fmu.get("parameter_values", {}), **fmu.get("parameters", {})}
+    if "f_s" not in values:
+        raise ValueError(f"results of {meta.get('scenario_file', '?')}: FMU {alias!r} records no f_s (supply "
+                         "frequency, Hz); give supply_freq_hz explicitly")
+    return float(values["f_s"])
+
+
 def analyse_results(path, *, channel="mechanical.y_p", angle_channel="mechanical.theta_p", mesh_order=None,
                     **kwargs):
     """Read a results file (:func:`cemg.cosim.results.read_results`) and run

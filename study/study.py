@@ -12,7 +12,9 @@ current-based against vibration-based diagnosis.
    current ``electrical.i_as``), SNR and seed: noise -> VMD (K = 5) -> TSA of every mode on the pinion
    revolution -> LE, CD, condition indicators (:func:`cemg.analysis.pipeline.analyse_signal`), one file per
    task under ``<output>/features/`` (an interrupted study resumes where it stopped);
-3. tables (``features.csv``, ``summary.csv``, ``separation.csv``, ``classification.csv``), figures and
+   and the diagnosis methods beside LE/CD on the same noisy record
+   (:func:`cemg.analysis.pipeline.analyse_methods`), one file per task under ``<output>/methods/``;
+3. tables (``features.csv``, ``methods.csv``, ``summary.csv``, ``separation.csv``, ``classification.csv``), figures and
    ``report.md`` (:mod:`cemg.study.report`).
 
 Both cores are used: the simulations and the analysis tasks run in a process pool (``workers``).
@@ -48,6 +50,7 @@ class StudyConfig:
     loads: tuple = LOADS
     cracks: tuple = CRACKS
     snrs_db: tuple = SNRS_DB
+    snr_reference: str = "as_given"      # what the SNR is relative to (cemg.analysis.noise.REFERENCES)
     channels: dict = field(default_factory=lambda: dict(CHANNELS))
     seeds: tuple = (0, 1, 2)
     duration_s: float | None = None      # logged duration; None: the scenario's (4 s)
@@ -116,11 +119,11 @@ def _simulate(text: str, name: str, out: str) -> str:
 
 
 def _analyse(run_path: str, channel: str, column: str, snr_db: float, seed: int, out: str, K: int,
-             vmd_options, points_per_rev: int, case: dict) -> str:
-    from cemg.analysis.pipeline import analyse_signal
+             vmd_options, points_per_rev: int, case: dict, snr_reference: str = "as_given") -> str:
+    from cemg.analysis.pipeline import analyse_methods, analyse_signal
     from cemg.analysis.sampling import sampling_rate
     from cemg.cosim.results import read_results
-    from cemg.study.run_analysis import mesh_order_of
+    from cemg.study.run_analysis import mesh_order_of, supply_freq_of
 
     df, meta = read_results(run_path, columns=[column, ANGLE_CHANNEL, CRACK_CHANNEL])
     fs = sampling_rate(df["time"].to_numpy())
@@ -130,19 +133,35 @@ def _analyse(run_path: str, channel: str, column: str, snr_db: float, seed: int,
                          f"but the case is labelled {case['crack_pct']:g} %")
     nseed = noise_seed(seed, case["crack_pct"], case["load"], channel, snr_db)
     table = analyse_signal(df[column].to_numpy(), fs, df[ANGLE_CHANNEL].to_numpy(),
-                           snr_db=snr_db if np.isfinite(snr_db) else None, seed=nseed,
+                           snr_db=snr_db if np.isfinite(snr_db) else None, seed=nseed, snr_reference=snr_reference,
                            K=K, vmd_options=vmd_options, points_per_rev=points_per_rev, channel=channel,
                            mesh_order=mesh_order_of(meta))
     table["snr_db"] = snr_db   # +inf: the noise-free baseline
     table["noise_seed"] = table["seed"]
     table["seed"] = int(seed)   # the study's seed index; the noise itself comes from noise_seed
-    table.insert(0, "signal", column)
-    for k, v in reversed(list(case.items())):
-        table.insert(0, k, v)
+    # the methods beside LE/CD on the same noisy record (the same noise seed gives the same noise)
+    methods = analyse_methods(df[column].to_numpy(), fs, df[ANGLE_CHANNEL].to_numpy(),
+                              snr_db=snr_db if np.isfinite(snr_db) else None, seed=nseed,
+                              snr_reference=snr_reference, mesh_order=mesh_order_of(meta), channel=channel,
+                              supply_freq_hz=supply_freq_of(meta) if channel == "current" else None)
+    methods["snr_db"], methods["noise_seed"], methods["seed"] = snr_db, nseed, int(seed)
+    for t in (table, methods):
+        t.insert(0, "signal", column)
+        for k, v in reversed(list(case.items())):
+            t.insert(0, k, v)
+    methods.to_csv(methods_path(out) + ".part", index=False)
+    os.replace(methods_path(out) + ".part", methods_path(out))   # before the features: they mark the task done
     tmp = out + ".part"
     table.to_csv(tmp, index=False)
     os.replace(tmp, out)
     return out
+
+
+def methods_path(features_path) -> str:
+    """Where one task's row of diagnosis methods (:func:`cemg.analysis.pipeline.analyse_methods`) goes:
+    ``<output>/methods/`` beside ``<output>/features/``, the same file name."""
+    p = Path(features_path)
+    return str(p.parent.parent / "methods" / p.name)
 
 
 def _pool(workers: int):
@@ -186,6 +205,7 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     out = Path(cfg.output_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     (out / "features").mkdir(exist_ok=True)
+    (out / "methods").mkdir(exist_ok=True)
     (out / "study.json").write_text(json.dumps(cfg.to_json(), indent=2, sort_keys=True, allow_nan=False))
     for name in ("InductionMotor", "GearPair"):  # build once here, not in each worker
         ensure_fmu(name)
@@ -212,13 +232,16 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
             for snr in cfg.snrs_db:
                 # the noise-free baseline (+inf dB) is deterministic: one seed is enough
                 for seed in (cfg.seeds if np.isfinite(snr) else cfg.seeds[:1]):
-                    name = f"{case_name(crack, load)}_{runs[(crack, load)].stem.rsplit('_', 1)[1]}_{channel}_snr{snr:+g}_seed{seed}.csv"
+                    ref = "" if cfg.snr_reference == "as_given" else f"_{cfg.snr_reference}"
+                    name = (f"{case_name(crack, load)}_{runs[(crack, load)].stem.rsplit('_', 1)[1]}_{channel}"
+                            f"_snr{snr:+g}{ref}_seed{seed}.csv")
                     path = out / "features" / name
                     tasks.append(path)
-                    if not path.is_file():
+                    if not (path.is_file() and Path(methods_path(path)).is_file()):
                         case = {"case": case_name(crack, load), "load": load, "crack_pct": crack}
                         ana_jobs.append((_analyse, (str(runs[(crack, load)]), channel, column, float(snr), int(seed),
-                                                    str(path), cfg.K, cfg.vmd_options, cfg.points_per_rev, case),
+                                                    str(path), cfg.K, cfg.vmd_options, cfg.points_per_rev, case,
+                                                    cfg.snr_reference),
                                         path.name))
     _run_pool(ana_jobs, cfg.workers, "analyses", cfg.progress)
     timings["analyses_s"], timings["n_analysed"] = time.perf_counter() - t0, len(ana_jobs)
@@ -228,10 +251,12 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     features = features.sort_values(["load", "crack_pct", "channel", "snr_db", "seed", "mode"], kind="stable")
     features = features.reset_index(drop=True)
     features.to_csv(out / "features.csv", index=False)
+    methods = pd.concat([pd.read_csv(methods_path(p)) for p in tasks], ignore_index=True)
+    methods.to_csv(out / "methods.csv", index=False)
 
     from cemg.study import report as study_report
 
-    written = study_report.write_all(features, runs, cfg, out)
+    written = study_report.write_all(features, runs, cfg, out, methods=methods)
     timings["report_s"] = time.perf_counter() - t0
     return {"features": features, "output_dir": out, "timings": timings, **written}
 
@@ -260,6 +285,10 @@ def _check(cfg: StudyConfig) -> None:
     unknown = set(cfg.channels) - {"vibration", "current"}
     if unknown:
         raise ValueError(f"study: channels {sorted(unknown)} unknown; allowed 'vibration', 'current'")
+    from cemg.analysis.noise import REFERENCES
+
+    if cfg.snr_reference not in REFERENCES:
+        raise ValueError(f"study: snr_reference = {cfg.snr_reference!r}; allowed {list(REFERENCES)}")
     if cfg.workers < 1:
         raise ValueError(f"study: workers = {cfg.workers} must be >= 1")
 
@@ -274,13 +303,16 @@ def main(argv=None) -> int:
     p.add_argument("--cracks", nargs="+", type=int, default=list(CRACKS))
     p.add_argument("--snr", nargs="+", type=float, default=list(SNRS_DB),
                    help="SNRs in dB; 'inf' adds a noise-free baseline (default: -10 10)")
+    p.add_argument("--snr-reference", default="as_given", choices=["as_given", "fluctuating"],
+                   help="what the SNR is relative to: the signal as given (MATLAB awgn 'measured', the seed "
+                        "paper's convention; default) or its fluctuating part (mean removed)")
     p.add_argument("--vibration", default="y_p", choices=["y_p", "a_yp"], help="vibration channel")
     p.add_argument("--K", type=int, default=5, help="VMD modes")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     cfg = StudyConfig(output_dir=Path(a.output_dir), loads=tuple(a.loads), cracks=tuple(a.cracks),
-                      snrs_db=tuple(a.snr), channels={"vibration": f"mechanical.{a.vibration}",
+                      snrs_db=tuple(a.snr), snr_reference=a.snr_reference, channels={"vibration": f"mechanical.{a.vibration}",
                                                       "current": "electrical.i_as"},
                       seeds=tuple(range(a.seeds)), duration_s=a.duration, settle_time_s=a.settle, K=a.K,
                       workers=a.workers, progress=not a.no_progress)

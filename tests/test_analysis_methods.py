@@ -155,3 +155,10 @@ def test_bad_input_is_refused():
         diagnosis_methods(x, FS, theta[:-1], mesh_order=19)
     with pytest.raises(ValueError, match="supply_freq_hz"):
         remove_line(x, FS, supply_freq_hz=FS)
+
+
+def test_a_record_too_short_for_mcsa_says_so():
+    x, theta = _current(1e-2, duration_s=0.5)
+    m = diagnosis_methods(x, FS, theta, mesh_order=19, supply_freq_hz=50.0, points_per_rev=800)
+    assert list(m) == method_names(current=True) and m["mcsa_readable"] == 0
+    assert np.isnan(m["mcsa_sideband_db"]) and np.isfinite(m["tsa_order_1"])
