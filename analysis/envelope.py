@@ -97,8 +97,9 @@ def envelope_order_amplitudes(x, fs, angle, *, orders=3, band=None, filter_order
     ``angle``: the shaft angle at every sample, rad (unwrapped, increasing; ``mechanical.theta_p`` for
     the pinion). ``band``: optional band-pass before the envelope, Hz (around the excited mesh harmonics
     or resonance). The envelope is that of ``x - mean(x)`` (the static deflection of ``y_p`` is no
-    carrier: its Hilbert envelope would be the offset itself). The mean-removed envelope is averaged over the whole revolutions (``points_per_rev``
-    points each) and the DFT amplitudes at orders ``1 .. orders`` returned as an array.
+    carrier: its Hilbert envelope would be the offset itself). The mean-removed envelope is averaged over
+    the whole revolutions (``points_per_rev`` points each) and the DFT amplitudes at orders
+    ``1 .. orders`` returned as an array.
     """
     from .indicators import mesh_harmonic_amplitudes
     from .tsa import tsa

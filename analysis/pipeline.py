@@ -63,7 +63,8 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
 
     Returns a dict: ``le_per_rev`` (1/rev), ``le_per_s`` (1/s, NaN without ``shaft_freq_hz``),
     ``le_min_tsep`` (samples, the value used), ``le_mean_period`` (samples, the mean period of the
-    mean-removed signal before the cap), ``le_min_tsep_capped`` (bool), ``cd``, ``rms``, ``kurtosis``, ``crest_factor``, ``fm0``
+    mean-removed signal before the cap), ``le_min_tsep_capped`` (bool), ``cd``, ``rms``, ``kurtosis``,
+    ``crest_factor``, ``fm0``
     (of the TSA signal), ``fm4``, ``m6a``, ``m8a`` (of the difference signal), ``na4`` (single-record
     form, of the residual signal).
     """

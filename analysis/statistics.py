@@ -10,7 +10,7 @@ and ``values`` (one feature value per observation, e.g. one per noise seed).
   y_i < y_j}`` (+1/2 per tie). Without ties in ``values`` its null distribution is exact: the number of
   arrangements with ``J = k`` is the coefficient of ``q^k`` in the q-multinomial coefficient
   ``[N; n_1, ..., n_g]_q`` (J counts the ordered pairs of a multiset permutation, whose generating
-  function that is; Andrews, *The Theory of Partitions*, 1976, thm. 3.6), so p-values are exact for every
+  function that is; Andrews, *The Theory of Partitions*, 1976, ch. 3), so p-values are exact for every
   ``N``. With ties in ``values``: a seeded Monte Carlo permutation test.
 * Spearman rank correlation (ranks with ties averaged, Pearson correlation of the ranks, as
   ``scipy.stats.spearmanr``) as the trend's effect size; its permutation p-value is exact (all ``N!``
@@ -100,7 +100,7 @@ def _jt_statistic(x, y):
 
 def _q_binomial(m, r):
     """Coefficients of the Gaussian binomial [m; r]_q (counts of 0/1 words with r ones by inversions)."""
-    # [m; r]_q = [m-1; r-1]_q + q^r [m-1; r]_q  (Andrews 1976, eq. 3.3.4)
+    # [m; r]_q = [m-1; r-1]_q + q^r [m-1; r]_q, a q-analogue of Pascal's rule (Andrews 1976, ch. 3)
     table = {(0, 0): np.array([1.0])}
     for mm in range(1, m + 1):
         for rr in range(max(0, r - (m - mm)), min(mm, r) + 1):

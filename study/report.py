@@ -87,7 +87,8 @@ def classification_table(features: pd.DataFrame) -> pd.DataFrame:
                 cv = StratifiedKFold(n_splits=k, shuffle=True, random_state=0)
                 scores = cross_val_score(model, wide.to_numpy(), y, cv=cv)
                 acc, acc_sd = float(scores.mean()), float(scores.std())
-            rows.append(dict(channel=channel, snr_db=snr, snr_reference=ref, feature_set=set_name, accuracy=acc, accuracy_sd=acc_sd,
+            rows.append(dict(channel=channel, snr_db=snr, snr_reference=ref, feature_set=set_name, accuracy=acc,
+                             accuracy_sd=acc_sd,
                              chance=1.0 / max(classes.size, 1), n_samples=int(y.size), n_classes=int(classes.size),
                              n_features=int(wide.shape[1]), cv_folds=k))
     return pd.DataFrame(rows)
@@ -512,7 +513,10 @@ def conclusions(trend: pd.DataFrame, classification: pd.DataFrame) -> list:
         for channel in ("vibration", "current"):
             status, text = trend_claim(trend, feature, channel, expected)
             out.append((f"The {label} of the VMD-TSA signals {expected} with crack depth ({channel})", status, text))
-    chaotic = classification[classification["feature_set"] == "chaotic (LE, CD)"] if len(classification) else classification
+    if len(classification):
+        classification = _with_reference(classification)
+    chaotic = (classification[classification["feature_set"] == "chaotic (LE, CD)"] if len(classification)
+               else classification)
     for channel in ("vibration", "current"):
         g = chaotic[chaotic["channel"] == channel] if len(chaotic) else chaotic
         claim = f"LE and CD tell the crack levels apart ({channel})"
@@ -703,8 +707,9 @@ def write_all(features: pd.DataFrame, runs: dict, cfg, out: Path, methods: pd.Da
         lines += ["## Detection of each crack level (AUC, healthy against the level, over seeds)", "",
                   "Per method (VMD mode x feature, oriented in the direction a crack is expected to move it), the "
                   "area under the ROC curve; `n_detecting` of `n_methods` reach AUC >= 0.9. The best method is "
-                  "chosen after seeing the data, so its AUC is optimistic. A noise-free record is deterministic (one per "
-                  "case, `n_seeds` = 1): its AUC is 0 or 1, the features differ or not. All values: `detection.csv`.", "",
+                  "chosen after seeing the data, so its AUC is optimistic. A noise-free record is deterministic "
+                  "(one per case, `n_seeds` = 1): its AUC is 0 or 1, the features differ or not. All values: "
+                  "`detection.csv`.", "",
                   _table_md(det, ".2f"), ""]
     if "methods_auc" in tables:
         lines += ["## Methods beside LE/CD: AUC of healthy against each crack level", "",

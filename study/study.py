@@ -312,8 +312,8 @@ def main(argv=None) -> int:
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     cfg = StudyConfig(output_dir=Path(a.output_dir), loads=tuple(a.loads), cracks=tuple(a.cracks),
-                      snrs_db=tuple(a.snr), snr_reference=a.snr_reference, channels={"vibration": f"mechanical.{a.vibration}",
-                                                      "current": "electrical.i_as"},
+                      snrs_db=tuple(a.snr), snr_reference=a.snr_reference,
+                      channels={"vibration": f"mechanical.{a.vibration}", "current": "electrical.i_as"},
                       seeds=tuple(range(a.seeds)), duration_s=a.duration, settle_time_s=a.settle, K=a.K,
                       workers=a.workers, progress=not a.no_progress)
     try:

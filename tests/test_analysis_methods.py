@@ -121,7 +121,8 @@ def test_current_tsa_on_the_pinion_angle_sees_the_sidebands():
 
 
 def test_methods_scored_by_auc_over_seeds():
-    """Records of 4 s over 6 noise seeds: a phase modulation of 1e-2 rad (sidebands -46 dBc) under noise at 30 dB is detected
+    """Records of 4 s over 6 noise seeds: a phase modulation of 1e-2 rad (sidebands -46 dBc) under noise at
+    30 dB is detected
     by the MCSA sideband (AUC 1); between two healthy sets the AUC stays near chance."""
     from cemg.study.report import detection_table
 
