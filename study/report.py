@@ -317,6 +317,13 @@ def decompose_examples(runs: dict, channels: dict, cfg, snr_db: float, seed: int
     return out
 
 
+def example_title(what: str, channel: str, d: dict, crack=None) -> str:
+    """Title of a figure of :func:`decompose_examples`: what it shows, the channel, the case and the SNR
+    with its convention (the figures once left the SNR out)."""
+    case = f", crack {crack} %" if crack is not None else ""
+    return f"{what} {channel} signal{case}, {d['load']}, SNR {snr_label(d['snr_db'], d['snr_reference'])}"
+
+
 def fig_vmd_modes(ex: dict, channel: str, path: Path, span_s: float = 0.08) -> Path:
     plt = _plt()
     crack = max(c for (ch, c) in ex if ch == channel)
@@ -331,8 +338,7 @@ def fig_vmd_modes(ex: dict, channel: str, path: Path, span_s: float = 0.08) -> P
         axes[i + 1].plot(t, d["modes"][i, :n], lw=0.5)
         axes[i + 1].set_ylabel(f"IMF{i + 1}\n{d['f'][i]:.0f} Hz", fontsize=7)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"VMD of the {channel} signal, crack {crack} %, {d['load']}, "
-                 f"SNR {snr_label(d['snr_db'], d['snr_reference'])}", fontsize=9)
+    fig.suptitle(example_title("VMD of the", channel, d, crack), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -353,8 +359,7 @@ def fig_tsa(ex: dict, channel: str, path: Path) -> Path:
     axes[0].legend(fontsize=7, ncol=len(cracks), title="crack", title_fontsize=7)
     axes[-1].set_xlabel("pinion angle (deg)")
     d = ex[(channel, cracks[0])]
-    fig.suptitle(f"TSA of the VMD modes, {channel}, {d['load']}, SNR {snr_label(d['snr_db'], d['snr_reference'])}",
-                 fontsize=9)
+    fig.suptitle(example_title("TSA of the VMD modes of the", channel, d), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -386,6 +391,7 @@ def fig_envelope(runs: dict, channels: dict, path: Path) -> Path:
                 axes[i][0].axvline(h * f_p, color="0.8", lw=0.5, zorder=0)
     axes[-1][0].set_xlabel("frequency (Hz); grey lines: pinion shaft harmonics")
     axes[0][0].legend(title=f"crack, {load}", fontsize=7)
+    fig.suptitle("envelope spectra of the noise-free records", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -112,3 +112,13 @@ def test_channels_both_at_chance_are_not_called_comparable():
     status, text = claims["Current-based diagnosis is comparable to vibration-based diagnosis"]
     assert status == "not confirmed" and "neither channel" in text
     assert claims["LE and CD tell the crack levels apart (current)"][0] == "not confirmed"
+
+
+def test_example_figures_name_their_snr_and_convention():
+    """The VMD and TSA figures did not say which SNR they showed."""
+    from cemg.study.report import example_title
+
+    d = dict(load="25lb", snr_db=10.0, snr_reference="fluctuating")
+    assert example_title("VMD of the", "vibration", d, 60) == \
+        "VMD of the vibration signal, crack 60 %, 25lb, SNR +10 dB (fluctuating)"
+    assert example_title("TSA of the VMD modes of the", "current", dict(d, snr_db=np.inf)).endswith("SNR noise-free")
