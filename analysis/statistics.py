@@ -230,7 +230,12 @@ def spearman(levels, values, *, alternative="two-sided", n_resamples=9999, seed=
         p = _p_from_null(null, w, rho, alternative)
         return TestResult(rho, p, False, "exact", 1.0 / factorial(y.size) * (2 if alternative == "two-sided" else 1))
     B = _rng_resamples(n_resamples, "spearman")
-    p, bound, floor = _p_permutation(_spearman_rho, x, y, rho, alternative, B, seed)
+    # permuting the values permutes their ranks, and the rank norms do not change: rho of a permutation is
+    # a dot product with the centred ranks of the levels (no ranking per permutation)
+    rx, ry = _ranks(x) - (x.size + 1) / 2, _ranks(y)
+    den = np.sqrt((rx ** 2).sum() * ((ry - ry.mean()) ** 2).sum())
+    p, bound, floor = _p_permutation(lambda _, perm: (perm - ry.mean()) @ rx / den, x, ry, rho, alternative, B,
+                                     seed)
     return TestResult(rho, p, bound, f"permutation, B = {B}", floor)
 
 

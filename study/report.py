@@ -4,8 +4,9 @@ Tables (CSV, one row per group, tidy):
 
 * ``summary.csv``: mean, standard deviation and count over the noise seeds of every feature, per load,
   crack level, channel, SNR and VMD mode;
-* ``separation.csv``: Spearman rank correlation (scipy.stats.spearmanr) of each feature with the crack
-  level, per channel, SNR, mode and load (``all`` = both loads pooled), over every seed;
+* ``separation.csv``: Spearman rank correlation of each feature with the crack level with a permutation
+  p-value (never 0; ``p_is_bound``), per channel, SNR, mode and load (``all`` = both loads pooled), over
+  every seed; uncorrected, descriptive;
 * ``classification.csv``: cross-validated accuracy of a logistic regression (scikit-learn, standardised
   features) that tells the crack levels apart from one channel's features, per channel and SNR, for the
   chaotic feature set (LE and CD of every mode) and for all features of every mode;
@@ -43,7 +44,11 @@ def summary_table(features: pd.DataFrame) -> pd.DataFrame:
 
 
 def separation_table(features: pd.DataFrame) -> pd.DataFrame:
-    from scipy.stats import spearmanr
+    """Spearman's rho of each feature with the crack level, per load (and ``all`` pooled), channel, SNR and
+    mode, with a permutation p-value (:func:`cemg.analysis.statistics.spearman`: exact for n <= 8, else
+    9999 seeded permutations; ``p_is_bound`` where none was as extreme). Uncorrected and descriptive: the
+    claims use :func:`trend_table`."""
+    from cemg.analysis.statistics import spearman
 
     rows = []
     features = _with_reference(features)
@@ -53,12 +58,12 @@ def separation_table(features: pd.DataFrame) -> pd.DataFrame:
             for f in FEATURES:
                 x, y = g["crack_pct"].to_numpy(float), g[f].to_numpy(float)
                 ok = np.isfinite(y)
-                if ok.sum() < 3 or np.unique(x[ok]).size < 2 or np.ptp(y[ok]) == 0:
-                    rho, p = np.nan, np.nan
-                else:
-                    rho, p = spearmanr(x[ok], y[ok])
+                rho, p, bound = np.nan, np.nan, False
+                if ok.sum() >= 3 and np.unique(x[ok]).size >= 2 and np.ptp(y[ok]) > 0:
+                    r = spearman(x[ok], y[ok])
+                    rho, p, bound = r.statistic, r.p_value, r.p_is_bound
                 rows.append(dict(load=load, channel=channel, snr_db=snr, snr_reference=ref, mode=mode, feature=f,
-                                 spearman_rho=float(rho), p_value=float(p), n=int(ok.sum())))
+                                 spearman_rho=float(rho), p_value=float(p), p_is_bound=bool(bound), n=int(ok.sum())))
     return pd.DataFrame(rows)
 
 

@@ -122,3 +122,13 @@ def test_example_figures_name_their_snr_and_convention():
     assert example_title("VMD of the", "vibration", d, 60) == \
         "VMD of the vibration signal, crack 60 %, 25lb, SNR +10 dB (fluctuating)"
     assert example_title("TSA of the VMD modes of the", "current", dict(d, snr_db=np.inf)).endswith("SNR noise-free")
+
+
+def test_separation_p_values_are_never_zero():
+    """scipy's t approximation gave p = 0 for a perfect rank correlation; the permutation p is a bound."""
+    from cemg.study.report import separation_table
+
+    sep = separation_table(feature_table(seeds=range(3), effect=50.0))
+    le = sep[(sep["feature"] == "le_per_rev") & (sep["mode"] == 2) & (sep["load"] == "all")].iloc[0]
+    assert le["spearman_rho"] < -0.9 and 0 < le["p_value"] <= 2e-4 and le["p_is_bound"]
+    assert (sep["p_value"].dropna() > 0).all()
