@@ -14,7 +14,8 @@ current-based against vibration-based diagnosis.
    task under ``<output>/features/`` (an interrupted study resumes where it stopped);
    and the diagnosis methods beside LE/CD on the same noisy record
    (:func:`cemg.analysis.pipeline.analyse_methods`), one file per task under ``<output>/methods/``;
-3. tables (``features.csv``, ``methods.csv``, ``summary.csv``, ``separation.csv``, ``classification.csv``), figures and
+3. tables (``features.csv``, ``methods.csv``, ``summary.csv``, ``separation.csv``, ``statistics.csv``,
+   ``detection.csv``, ``methods_auc.csv``, ``noise_levels.csv``, ``classification.csv``), figures and
    ``report.md`` (:mod:`cemg.study.report`).
 
 Both cores are used: the simulations and the analysis tasks run in a process pool (``workers``).

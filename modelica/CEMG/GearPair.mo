@@ -223,7 +223,7 @@ equation
     experiment(StartTime=0, StopTime=1, Interval=1e-05),
     Documentation(info="<html>
 <p>The mechanical component of the CEMG co-simulation, the same equations as <code>fmu/GearPair/model.c</code>
-(docs/architecture.md, "GearPair"). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
+(docs/architecture.md, section \"GearPair\"). y is the line of action, positive in the direction in which the pinion (driving) pushes the gear;
 x is perpendicular to it. theta_p, theta_g and theta_m are positive in the running sense of each body.</p>
 <pre>
   delta = y_p - y_g + r_bp theta_p - r_bg theta_g

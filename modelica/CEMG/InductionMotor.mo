@@ -82,7 +82,7 @@ equation
     experiment(StartTime=0, StopTime=1, Interval=1e-05),
     Documentation(info="<html>
 <p>The electrical component of the CEMG co-simulation, the same equations as <code>fmu/InductionMotor/model.c</code>
-(docs/architecture.md, "InductionMotor"): the machine in natural abc coordinates (Krause, Wasynczuk &amp; Sudhoff, <i>Analysis of Electric
+(docs/architecture.md, section \"InductionMotor\"): the machine in natural abc coordinates (Krause, Wasynczuk &amp; Sudhoff, <i>Analysis of Electric
 Machinery and Drive Systems</i>, 3rd ed., 6.2-6.4), with flux-linkage states so that the angle-dependent inductance
 matrix is never differentiated:</p>
 <pre>
