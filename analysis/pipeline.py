@@ -23,11 +23,12 @@ import numpy as np
 import pandas as pd
 
 from . import chaos, indicators
-from .noise import awgn
+from .noise import awgn, snr_both_ways
 from .tsa import tsa, tsa_difference, tsa_residual
 from .vmd import vmd
 
-__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal"]
+__all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", "analyse_signal", "add_noise",
+           "analyse_methods"]
 
 #: VMD settings of the chain: MATLAB's ``vmd`` defaults for the penalty (``PenaltyFactor = 1000``, i.e.
 #: vmdpy ``alpha = 8 pi^2 * 1000``: modes about 0.0036 fs = 360 Hz wide at 100 kHz, one mesh harmonic with
@@ -36,7 +37,11 @@ __all__ = ["VMD_DEFAULTS", "LYAP_DEFAULTS", "CORR_DEFAULTS", "signal_features", 
 #: spread the 5 modes evenly over 0..50 kHz and leave every mesh harmonic (0.47..6 kHz) in the first one.
 VMD_DEFAULTS = dict(alpha=8 * np.pi ** 2 * 1000.0, tau=0.0, dc=False, init="peaks", tol=1e-6, stopping="relative",
                     max_iter=500)
-#: Rosenstein settings (nolds.lyap_r names); min_tsep None = mean period of each signal
+#: Rosenstein settings (nolds.lyap_r names). ``min_tsep=None``: the mean period of each TSA signal with its
+#: mean removed (:func:`cemg.analysis.chaos.mean_period_details`), capped at a quarter revolution as nolds
+#: caps it. The cap is a recorded setting, not a warning: the table's ``le_mean_period`` (samples, uncapped),
+#: ``le_min_tsep`` (used) and ``le_min_tsep_capped`` say where it applied. It applies, by the physics, to the
+#: current's supply-line mode: 50 Hz is about 2 pinion orders, a mean period of half a revolution.
 LYAP_DEFAULTS = dict(emb_dim=3, lag=1, min_tsep=None, trajectory_len=20, fit_offset=0, fit="poly")
 #: Grassberger-Procaccia settings (nolds.corr_dim names); rvals None = 0.1..0.5 sd, factor 1.03
 CORR_DEFAULTS = dict(emb_dim=3, lag=1, rvals=None, fit="poly", self_pairs=True)
@@ -57,7 +62,9 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     """Chaotic features and condition indicators of one TSA signal (one revolution, ``P`` points).
 
     Returns a dict: ``le_per_rev`` (1/rev), ``le_per_s`` (1/s, NaN without ``shaft_freq_hz``),
-    ``le_min_tsep`` (samples, the value used), ``cd``, ``rms``, ``kurtosis``, ``crest_factor``, ``fm0``
+    ``le_min_tsep`` (samples, the value used), ``le_mean_period`` (samples, the mean period of the
+    mean-removed signal before the cap), ``le_min_tsep_capped`` (bool), ``cd``, ``rms``, ``kurtosis``,
+    ``crest_factor``, ``fm0``
     (of the TSA signal), ``fm4``, ``m6a``, ``m8a`` (of the difference signal), ``na4`` (single-record
     form, of the residual signal).
     """
@@ -65,6 +72,10 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     P = a.size
     lo = _merge(LYAP_DEFAULTS, lyap_options, "lyap_options")
     co = _merge(CORR_DEFAULTS, corr_options, "corr_options")
+    period = None
+    if lo["min_tsep"] is None:   # the recorded rule of LYAP_DEFAULTS, never nolds' warning
+        period = chaos.mean_period_details(a, remove_mean=True)
+        lo["min_tsep"] = period["min_tsep"]
     le, det = chaos.lyapunov_exponent(a, dt=1.0 / P, return_details=True, **lo)
     cd = chaos.correlation_dimension(a, **co)
     d = tsa_difference(a, mesh_order, n_sidebands=n_sidebands)
@@ -73,6 +84,8 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
         le_per_rev=le,
         le_per_s=le * shaft_freq_hz if shaft_freq_hz is not None else np.nan,
         le_min_tsep=det["min_tsep"],
+        le_mean_period=np.nan if period is None else period["mean_period"],
+        le_min_tsep_capped=False if period is None else period["capped"],
         cd=cd,
         rms=float(indicators.rms(a)),
         kurtosis=float(indicators.kurtosis(a)),
@@ -85,7 +98,39 @@ def signal_features(tsa_signal, *, mesh_order, n_sidebands=1, shaft_freq_hz=None
     )
 
 
-def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5, vmd_options=None,
+def add_noise(x, snr_db, *, seed, remove_mean=False, snr_reference=None):
+    """``x`` with white noise at ``snr_db`` (None: unchanged) and the columns that state it:
+    ``snr_reference`` and the SNR of the added noise both ways (:func:`cemg.analysis.noise.snr_both_ways`)."""
+    ref = "fluctuating" if remove_mean and snr_reference is None else (snr_reference or "as_given")
+    if snr_db is None:
+        return x, dict(snr_reference=ref, snr_as_given_db=np.inf, snr_fluctuating_db=np.inf)
+    y = awgn(x, snr_db, seed=int(seed), remove_mean=remove_mean, reference=snr_reference)
+    both = snr_both_ways(x, y)
+    return y, dict(snr_reference=ref, snr_as_given_db=both["as_given_db"], snr_fluctuating_db=both["fluctuating_db"])
+
+
+def analyse_methods(x, fs, angle, *, snr_db=None, seed=0, snr_reference=None, mesh_order, supply_freq_hz=None,
+                    channel=None, **options):
+    """The diagnosis methods beside LE/CD (:func:`cemg.analysis.methods.diagnosis_methods`) on one record
+    with noise added as :func:`analyse_signal` adds it (the same ``seed`` gives the same noise): a one-row
+    DataFrame with the features, the noise columns and the settings. ``options`` go to
+    ``diagnosis_methods`` (``n_orders``, ``mcsa_k``, ``window``, ``points_per_rev``)."""
+    from .methods import diagnosis_methods
+
+    xa = np.asarray(x, dtype=float)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an integer (got {seed!r})")
+    y, noise = add_noise(xa, snr_db, seed=seed, snr_reference=snr_reference)
+    feats = diagnosis_methods(y, fs, angle, mesh_order=mesh_order, supply_freq_hz=supply_freq_hz, **options)
+    row = dict(channel=channel, snr_db=np.nan if snr_db is None else float(snr_db), **noise, seed=int(seed),
+               **feats, mesh_order=int(mesh_order), supply_freq_hz=np.nan if supply_freq_hz is None else
+               float(supply_freq_hz), mcsa_window=options.get("window", "chebwin"), fs=float(fs),
+               n_samples=int(xa.size), record_s=xa.size / float(fs))
+    return pd.DataFrame([row])
+
+
+def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, snr_reference=None, K=5,
+                   vmd_options=None,
                    points_per_rev=4000, mesh_order, n_sidebands=1, lyap_options=None,
                    corr_options=None, channel=None, return_decomposition=False):
     """Run the chain on one signal; one table row per VMD mode.
@@ -103,7 +148,11 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
     seed : int
         Seed of the noise (and of the VMD initialisation if ``init=2``).
     remove_mean : bool, default False
-        Measure the signal power for the SNR with the mean removed.
+        Measure the signal power for the SNR with the mean removed (= ``snr_reference="fluctuating"``).
+    snr_reference : {"as_given", "fluctuating"}, optional
+        What ``snr_db`` is relative to (:mod:`cemg.analysis.noise`); default "as_given". The table
+        records it (``snr_reference``) and the SNR of the added noise both ways (``snr_as_given_db``,
+        ``snr_fluctuating_db``; inf without noise).
     K : int, default 5
         Number of VMD modes.
     vmd_options : dict, optional
@@ -149,7 +198,7 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
     lo = _merge(LYAP_DEFAULTS, lyap_options, "lyap_options")
     co = _merge(CORR_DEFAULTS, corr_options, "corr_options")
 
-    y = xa if snr_db is None else awgn(xa, snr_db, seed=int(seed), remove_mean=remove_mean)
+    y, noise = add_noise(xa, snr_db, seed=seed, remove_mean=remove_mean, snr_reference=snr_reference)
     dec = vmd(y, fs, K=K, seed=int(seed), **vo)
     n_used = dec.modes.shape[1]
     rows, averages = [], []
@@ -160,7 +209,8 @@ def analyse_signal(x, fs, angle, *, snr_db=None, seed=0, remove_mean=False, K=5,
                                 shaft_freq_hz=ta.shaft_freq_hz, lyap_options=lo, corr_options=co)
         rows.append(dict(
             channel=channel, snr_db=np.nan if snr_db is None else float(snr_db),
-            snr_power="mean_removed" if remove_mean else "measured", seed=int(seed), mode=k,
+            snr_power="mean_removed" if noise["snr_reference"] == "fluctuating" else "measured", **noise,
+            seed=int(seed), mode=k,
             centre_freq_hz=float(dec.centre_freqs_hz[k]),
             **feats,
             vmd_n_iter=dec.n_iter, vmd_converged=dec.converged, vmd_u_diff=dec.u_diff,

@@ -11,8 +11,11 @@ current-based against vibration-based diagnosis.
 2. for every case, channel (vibration ``mechanical.y_p``, or ``mechanical.a_yp`` on request; stator
    current ``electrical.i_as``), SNR and seed: noise -> VMD (K = 5) -> TSA of every mode on the pinion
    revolution -> LE, CD, condition indicators (:func:`cemg.analysis.pipeline.analyse_signal`), one file per
-   task under ``<output>/features/`` (an interrupted study resumes where it stopped);
-3. tables (``features.csv``, ``summary.csv``, ``separation.csv``, ``classification.csv``), figures and
+   task under ``<output>/features/`` (an interrupted study resumes where it stopped), and the diagnosis
+   methods beside LE/CD on the same noisy record (:func:`cemg.analysis.pipeline.analyse_methods`), one file
+   per task under ``<output>/methods/``;
+3. tables (``features.csv``, ``methods.csv``, ``summary.csv``, ``separation.csv``, ``statistics.csv``,
+   ``detection.csv``, ``methods_auc.csv``, ``noise_levels.csv``, ``classification.csv``), figures and
    ``report.md`` (:mod:`cemg.study.report`).
 
 The study is the shipped sweep spec ``study/sweeps/reference.toml`` with the flags put in, run by the sweep
@@ -46,6 +49,7 @@ class StudyConfig:
     loads: tuple = LOADS
     cracks: tuple = CRACKS
     snrs_db: tuple = SNRS_DB
+    snr_reference: str = "as_given"      # what the SNR is relative to (cemg.analysis.noise.REFERENCES)
     channels: dict = field(default_factory=lambda: dict(CHANNELS))
     seeds: tuple = (0, 1, 2)
     duration_s: float | None = None      # logged duration; None: the scenario's (4 s)
@@ -58,9 +62,13 @@ class StudyConfig:
     progress: bool = True
 
     def to_json(self) -> dict:
+        """The settings as strict JSON values: paths as strings, the noise-free SNR (+inf dB) as the
+        string ``"inf"`` (JSON has no infinity; Python's ``json`` would write the non-standard
+        ``Infinity``)."""
         d = {k: (str(v) if isinstance(v, Path) else v) for k, v in self.__dict__.items()}
         for how in ("progress", "workers", "scheduler"):   # how it runs, not what it computes
             d.pop(how)
+        d["snrs_db"] = [s if np.isfinite(s) else str(s) for s in d["snrs_db"]]
         return d
 
 
@@ -80,7 +88,7 @@ def study_spec(cfg: StudyConfig):
     if cfg.settle_time_s is not None:
         sim["settle_time_s"] = float(cfg.settle_time_s)
     return replace(spec, grid={"load": list(cfg.loads), "crack_percent": list(cfg.cracks)},
-                   snrs_db=tuple(float(s) for s in cfg.snrs_db), seeds=tuple(int(s) for s in cfg.seeds),
+                   snrs_db=tuple(float(s) for s in cfg.snrs_db), snr_reference=cfg.snr_reference, seeds=tuple(int(s) for s in cfg.seeds),
                    channels=dict(cfg.channels), K=int(cfg.K), vmd_options=cfg.vmd_options,
                    points_per_rev=int(cfg.points_per_rev), simulation=sim, output_dir=Path(cfg.output_dir),
                    dataset=None)
@@ -103,18 +111,22 @@ def run_study(cfg: StudyConfig | None = None, **overrides) -> dict:
     _check(cfg)
     out = Path(cfg.output_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "study.json").write_text(json.dumps(cfg.to_json(), indent=2, sort_keys=True))
+    (out / "study.json").write_text(json.dumps(cfg.to_json(), indent=2, sort_keys=True, allow_nan=False))
     t0 = time.perf_counter()
     res = run_sweep(study_spec(cfg), output_dir=out, scheduler=cfg.scheduler,
                     workers=None if cfg.scheduler else cfg.workers, progress=cfg.progress, report=False)
     timings = {"sweep_s": time.perf_counter() - t0, "n_simulated": res.counts["runs"]["computed"],
-               "n_analysed": res.counts["features"]["computed"]}
+               "n_analysed": res.counts["features"]["computed"], "n_methods": res.counts.get("methods", {}).get("computed", 0)}
     t0 = time.perf_counter()
     features, runs = study_view(res)
     features = features.sort_values(["load", "crack_pct", "channel", "snr_db", "seed", "mode"], kind="stable")
     features = features.reset_index(drop=True)
     features.to_csv(out / "features.csv", index=False)
-    written = study_report.write_all(features, runs, cfg, out)
+    methods = res.methods.rename(columns={"crack_percent": "crack_pct"})
+    methods = methods.sort_values(["load", "crack_pct", "channel", "snr_db", "seed"], kind="stable")
+    methods = methods.reset_index(drop=True)
+    methods.to_csv(out / "methods.csv", index=False)
+    written = study_report.write_all(features, runs, cfg, out, methods=methods)
     timings["report_s"] = time.perf_counter() - t0
     return {"features": features, "output_dir": out, "timings": timings, "counts": res.counts, **written}
 
@@ -134,6 +146,10 @@ def _check(cfg: StudyConfig) -> None:
     unknown = set(cfg.channels) - {"vibration", "current"}
     if unknown:
         raise ValueError(f"study: channels {sorted(unknown)} unknown; allowed 'vibration', 'current'")
+    from cemg.analysis.noise import REFERENCES
+
+    if cfg.snr_reference not in REFERENCES:
+        raise ValueError(f"study: snr_reference = {cfg.snr_reference!r}; allowed {list(REFERENCES)}")
     if cfg.workers < 1:
         raise ValueError(f"study: workers = {cfg.workers} must be >= 1")
 
@@ -148,6 +164,9 @@ def main(argv=None) -> int:
     p.add_argument("--cracks", nargs="+", type=int, default=list(CRACKS))
     p.add_argument("--snr", nargs="+", type=float, default=list(SNRS_DB),
                    help="SNRs in dB; 'inf' adds a noise-free baseline (default: -10 10)")
+    p.add_argument("--snr-reference", default="as_given", choices=["as_given", "fluctuating"],
+                   help="what the SNR is relative to: the signal as given (MATLAB awgn 'measured', the seed "
+                        "paper's convention; default) or its fluctuating part (mean removed)")
     p.add_argument("--vibration", default="y_p", choices=["y_p", "a_yp"], help="vibration channel")
     p.add_argument("--K", type=int, default=5, help="VMD modes")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
@@ -156,8 +175,8 @@ def main(argv=None) -> int:
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     cfg = StudyConfig(output_dir=Path(a.output_dir), loads=tuple(a.loads), cracks=tuple(a.cracks),
-                      snrs_db=tuple(a.snr), channels={"vibration": f"mechanical.{a.vibration}",
-                                                      "current": "electrical.i_as"},
+                      snrs_db=tuple(a.snr), snr_reference=a.snr_reference,
+                      channels={"vibration": f"mechanical.{a.vibration}", "current": "electrical.i_as"},
                       seeds=tuple(range(a.seeds)), duration_s=a.duration, settle_time_s=a.settle, K=a.K,
                       workers=a.workers, scheduler=a.scheduler, progress=not a.no_progress)
     try:

@@ -32,9 +32,10 @@ def write_sweep_report(spec, res) -> dict:
 
         features, runs = study_view(res)
         cfg = SimpleNamespace(loads=tuple(sorted({l for _, l in runs})), cracks=tuple(spec.grid["crack_percent"]),
-                              snrs_db=spec.snrs_db, channels=spec.channels, seeds=spec.seeds, K=spec.K,
+                              snrs_db=spec.snrs_db, snr_reference=spec.snr_reference, channels=spec.channels, seeds=spec.seeds, K=spec.K,
                               vmd_options=spec.vmd_options, points_per_rev=spec.points_per_rev)
-        return study_report.write_all(features, runs, cfg, out)
+        methods = res.methods.rename(columns={"crack_percent": "crack_pct"}) if spec.methods else None
+        return study_report.write_all(features, runs, cfg, out, methods=methods)
     return _generic_report(spec, res, out)
 
 

@@ -28,7 +28,7 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 PY = sys.executable
-DASK = str(Path(sys.executable).with_name("dask"))
+DASK = [PY, "-m", "dask"]   # the dask command of this interpreter (a venv may not have it on its bin/)
 SPEC = """
 [sweep]
 scenario = "default"
@@ -78,11 +78,11 @@ def cluster(tmp_path_factory, gear_fmu, motor_fmu):
     log = tmp_path_factory.mktemp("dask_logs")
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    procs = {"scheduler": subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+    procs = {"scheduler": subprocess.Popen([*DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                             "--no-dashboard"], stdout=open(log / "scheduler.log", "w"),
                                            stderr=subprocess.STDOUT, env=_env(), start_new_session=True)}
     for name in ("w1", "w2"):
-        procs[name] = subprocess.Popen([DASK, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1",
+        procs[name] = subprocess.Popen([*DASK, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1",
                                         "--no-dashboard", "--name", name], stdout=open(log / f"{name}.log", "w"),
                                        stderr=subprocess.STDOUT, env=_env(), start_new_session=True)
     try:
@@ -250,6 +250,10 @@ def test_a_killed_worker_costs_only_its_task(cluster, embedded, tmp_path):
     (lambda d: d["analysis"].update(vmd_K=0), "analysis.vmd_K = 0 must be an integer in 1..20"),
     (lambda d: d["analysis"].update(channels=["y_p"]), "analysis.channels entry 'y_p'"),
     (lambda d: d.pop("analysis"), r"\[analysis\] is missing"),
+    (lambda d: d["analysis"].update(snr_reference="peak"), r"analysis.snr_reference = 'peak'; allowed \['as_given'"),
+    (lambda d: d["analysis"].update(methods="yes"), "analysis.methods = 'yes' must be true or false"),
+    (lambda d: d["analysis"].update(chain=False), "analysis.chain = False must be .* true unless methods"),
+    (lambda d: d["analysis"].update(methods=True, record_lengths_s=[4, -1]), "analysis.record_lengths_s"),
 ])
 def test_bad_spec_is_refused_naming_file_and_key(tmp_path, edit, message):
     doc = tomllib.loads(write_spec(tmp_path / "s.toml").read_text())
