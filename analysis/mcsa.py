@@ -26,6 +26,8 @@ must stay below sidebands of 1e-7 A (-155 dBc) in noise-free simulations, which 
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.signal import get_window
 
@@ -48,9 +50,18 @@ def _check(x, fs, window):
     return np.asarray(a, dtype=float), float(fs)
 
 
+@lru_cache(maxsize=8)
+def _window(spec, n: int) -> np.ndarray:
+    """The window ``spec`` of ``n`` points, computed once per size (a 200 dB Dolph-Chebyshev window of
+    800,000 points costs an FFT of its own, 0.4 s, as much as the spectrum it weights); read-only."""
+    w = get_window(spec, n, fftbins=True)
+    w.setflags(write=False)
+    return w
+
+
 def _spectrum(a, window):
     spec, _ = WINDOWS[window]
-    w = get_window(spec, a.size, fftbins=True)
+    w = _window(spec, a.size)
     X = np.fft.rfft((a - a.mean()) * w)
     return np.abs(X) ** 2, a.size * np.sum(w * w)
 

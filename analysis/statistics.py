@@ -24,6 +24,11 @@ and ``values`` (one feature value per observation, e.g. one per noise seed).
   convention; Hollander, Wolfe & Chicken sec. 6.2 use it for J, whose null distribution is symmetric).
 * AUC of the ROC curve of healthy against cracked = ``P(cracked > healthy) + 1/2 P(tie)`` = the
   Mann-Whitney ``U / (n_h n_c)`` (Hanley & McNeil, Radiology 143, 1982).
+* Chance rate of a detection threshold on the AUC (:func:`auc_chance_rate`): with no effect and no ties,
+  every one of the ``C(n_h + n_c, n_c)`` orders of the two samples is equally likely and ``U`` (the count
+  of cracked-above-healthy pairs) has the null distribution of J for two groups, the coefficients of the
+  Gaussian binomial ``[n_h + n_c; n_c]_q`` (Mann & Whitney, Ann. Math. Statist. 18, 1947, whose
+  recurrence that is); ``P(AUC >= a) = P(U >= ceil(a n_h n_c))``.
 * Bootstrap confidence intervals: percentile intervals (Efron & Tibshirani, *An Introduction to the
   Bootstrap*, 1993, ch. 13), resampling the observations of each group with replacement within the
   group (the seeds are the replicates; the design's levels are kept), seeded.
@@ -41,7 +46,7 @@ from math import exp, factorial, lgamma
 import numpy as np
 
 __all__ = ["TestResult", "jonckheere_terpstra", "spearman", "holm", "auc", "auc_rows", "spearman_rows",
-           "bootstrap_ci", "min_attainable_p",
+           "bootstrap_ci", "min_attainable_p", "auc_chance_rate",
            "minimum_sample_rule", "format_p", "ALPHA", "MIN_REPLICATES"]
 
 #: significance level of every claim (family-wise, after Holm)
@@ -268,6 +273,20 @@ def auc(healthy, cracked) -> float:
         raise ValueError(f"auc: need at least one finite value in each class (got {h.size} healthy, {c.size} "
                          "cracked; drop NaN first)")
     return float(((c[:, None] > h[None, :]).sum() + 0.5 * (c[:, None] == h[None, :]).sum()) / (h.size * c.size))
+
+
+def auc_chance_rate(threshold, n_healthy, n_cracked) -> float:
+    """P(AUC >= ``threshold``) for a feature with no effect (exchangeable samples, no ties) and
+    ``n_healthy`` against ``n_cracked`` records: the rate at which a detection rule "AUC >= threshold"
+    fires by chance. The AUC's resolution on these sizes is ``1 / (n_healthy n_cracked)``."""
+    for name, n in (("n_healthy", n_healthy), ("n_cracked", n_cracked)):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"auc_chance_rate: {name} = {n!r}; allowed an integer >= 1")
+    if not (isinstance(threshold, (int, float, np.floating)) and 0.0 <= threshold <= 1.0):
+        raise ValueError(f"auc_chance_rate: threshold = {threshold!r}; allowed a number in [0, 1]")
+    pmf = _jt_null_pmf((int(n_healthy), int(n_cracked)))       # over U = 0 .. n_h n_c
+    u_min = int(np.ceil(threshold * n_healthy * n_cracked - 1e-9))
+    return float(pmf[u_min:].sum())
 
 
 def auc_rows(levels, values, *, healthy, cracked):

@@ -173,7 +173,12 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, tcp://host:port "
                                                      "(default: an embedded LocalCluster of --workers processes)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--map", action="store_true",
+                   help="run the detectability map instead (the shipped sweep spec study/sweeps/"
+                        "detectability_map.toml; output folder map_output unless --output-dir is given)")
     a = p.parse_args(argv)
+    if a.map:
+        return _main_map(a, argv or [])
     cfg = StudyConfig(output_dir=Path(a.output_dir), loads=tuple(a.loads), cracks=tuple(a.cracks),
                       snrs_db=tuple(a.snr), snr_reference=a.snr_reference,
                       channels={"vibration": f"mechanical.{a.vibration}", "current": "electrical.i_as"},
@@ -185,6 +190,32 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"study written to {res['output_dir']}: report {res['report']}")
+    return 0
+
+
+MAP_SWEEP = "detectability_map"   # study/sweeps/detectability_map.toml
+
+
+def _main_map(a, argv) -> int:
+    """``cemg study --map``: the shipped detectability map spec on the sweep engine (the study's other
+    settings belong to the reference study and are refused here rather than silently ignored)."""
+    from cemg.study.sweep import SweepError, run_sweep
+    from cemg.study.sweep_spec import SweepSpecError
+
+    allowed = {"--map", "--output-dir", "--workers", "--scheduler", "--no-progress"}
+    other = [x.split("=")[0] for x in argv if x.startswith("--") and x.split("=")[0] not in allowed]
+    if other:
+        print(f"error: cemg study --map: {other} belong to the reference study; the map's settings are in "
+              f"study/sweeps/{MAP_SWEEP}.toml (run a changed copy with cemg sweep)", file=sys.stderr)
+        return 2
+    out = a.output_dir if "--output-dir" in " ".join(argv) else None
+    try:
+        res = run_sweep(MAP_SWEEP, output_dir=out, scheduler=a.scheduler,
+                        workers=None if a.scheduler else a.workers, progress=not a.no_progress)
+    except (SweepSpecError, SweepError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"detectability map written to {res.output_dir}: {res.written['map']}, report {res.written['report']}")
     return 0
 
 

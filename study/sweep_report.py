@@ -1,6 +1,7 @@
 """The report of a sweep (``report.md`` and ``figures/``).
 
-A sweep over crack level and load preset only (the reference study's grid) gets the study report of
+A methods-only sweep (``[analysis] chain = false``, the detectability map) gets the map report of
+:mod:`cemg.study.map_report`. A sweep over crack level and load preset only (the reference study's grid) gets the study report of
 :mod:`cemg.study.report` (the seed paper's figures and conclusions); any other grid gets a generic report:
 what was swept, what the cache computed and reused, and the mean and standard deviation over the noise seeds
 of the chaotic features (LE, CD) of every mode per grid point, channel and SNR, as a table and a figure.
@@ -27,6 +28,10 @@ def study_view(res) -> tuple[pd.DataFrame, dict]:
 
 def write_sweep_report(spec, res) -> dict:
     out = Path(res.output_dir)
+    if not spec.chain:   # a methods-only sweep (the detectability map): its map, heat maps and report
+        from cemg.study.map_report import write_map_report
+
+        return write_map_report(spec, res)
     if set(spec.grid) <= STUDY_AXES and "crack_percent" in spec.grid:
         from cemg.study import report as study_report
 

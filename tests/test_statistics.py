@@ -159,3 +159,43 @@ def test_bad_input_is_refused():
         spearman([0, 1, 2], [1.0, np.nan, 2.0])
     with pytest.raises(ValueError, match="n_boot"):
         bootstrap_ci([0, 1], [1.0, 2.0], spearman_rows, n_boot=5)
+
+
+@pytest.mark.parametrize("n_h, n_c, threshold", [(4, 5, 0.9), (5, 5, 0.8), (3, 3, 1.0), (6, 4, 0.75)])
+def test_auc_chance_rate_equals_full_enumeration_and_scipy(n_h, n_c, threshold):
+    """The chance rate of the map's detection rule: every split of the ranks into healthy and cracked,
+    counted; and scipy's exact Mann-Whitney tail, since AUC = U / (n_h n_c)."""
+    from cemg.analysis.statistics import auc_chance_rate
+
+    ranks = np.arange(n_h + n_c, dtype=float)
+    hits = total = 0
+    for cracked in combinations(range(n_h + n_c), n_c):
+        c = ranks[list(cracked)]
+        h = np.delete(ranks, list(cracked))
+        hits += auc(h, c) >= threshold
+        total += 1
+    assert auc_chance_rate(threshold, n_h, n_c) == pytest.approx(hits / total, rel=1e-12)
+    u_min = int(np.ceil(threshold * n_h * n_c))
+    # scipy's exact one-sided p-value at U = u_min is P(U >= u_min): samples with exactly that U
+    y = np.arange(n_h + n_c, dtype=float)
+    c_idx = _samples_with_u(n_h, n_c, u_min)
+    c_vals, h_vals = y[c_idx], np.delete(y, c_idx)
+    assert st.mannwhitneyu(c_vals, h_vals, alternative="greater", method="exact").pvalue == \
+        pytest.approx(auc_chance_rate(threshold, n_h, n_c), rel=1e-9)
+
+
+def _samples_with_u(n_h, n_c, u):
+    """Ranks (0 .. N-1) of a cracked sample whose Mann-Whitney U against the rest is exactly u."""
+    for cracked in combinations(range(n_h + n_c), n_c):
+        if sum(r - i for i, r in enumerate(cracked)) == u:
+            return list(cracked)
+    raise AssertionError(f"no arrangement with U = {u}")
+
+
+def test_auc_chance_rate_refuses_bad_sizes():
+    from cemg.analysis.statistics import auc_chance_rate
+
+    with pytest.raises(ValueError, match="n_healthy = 0; allowed an integer >= 1"):
+        auc_chance_rate(0.9, 0, 3)
+    with pytest.raises(ValueError, match=r"threshold = 1.5; allowed a number in \[0, 1\]"):
+        auc_chance_rate(1.5, 3, 3)

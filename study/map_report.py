@@ -1,0 +1,198 @@
+"""The report of a methods-only sweep (``[analysis] chain = false``, e.g. the shipped detectability map):
+``map.csv`` (:func:`cemg.study.detectability.detectability_map`), heat maps and ``report.md`` with the map's
+numbers and the physics of where the stator current sees the crack and where it does not.
+
+Heat maps: one figure per record length, one panel per channel x load, rows = methods, columns = SNR
+(with its convention), colour and text = the smallest crack level detected ("-" = none).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cemg.study.detectability import AUC_DETECTED, detectability_map
+
+
+def write_map_report(spec, res) -> dict:
+    """Write ``map.csv``, ``figures/detectability_T<s>s.png`` and ``report.md`` into the sweep's output
+    folder; returns their paths and the map."""
+    return write_map_outputs(res.methods, Path(res.output_dir), source=str(spec.source),
+                             snr_reference=spec.snr_reference)
+
+
+def write_map_outputs(methods: pd.DataFrame, out: Path, *, source: str = "", snr_reference: str = "") -> dict:
+    """The map's outputs from a methods table (``methods.parquet`` of a sweep)."""
+    out = Path(out)
+    dmap = detectability_map(methods)
+    dmap.to_csv(out / "map.csv", index=False)
+    figs = out / "figures"
+    figs.mkdir(exist_ok=True)
+    figures = {f"T{T:g}s": heat_map(dmap, T, figs / f"detectability_T{T:g}s.png") for T in sorted(dmap["record_s"].unique())}
+    lines = [f"# Detectability map ({source})", ""] + map_section(dmap, methods, figures, out)
+    report = out / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return {"report": report, "map": out / "map.csv", "map_table": dmap, "figures": figures}
+
+
+def _snr_text(snr_db: float, reference: str) -> str:
+    from cemg.study.report import snr_label
+
+    return snr_label(snr_db, reference)
+
+
+def heat_map(dmap: pd.DataFrame, record_s: float, path: Path) -> Path:
+    """One panel per channel x load: methods x SNR, the smallest detected crack level (%)."""
+    from cemg.study.report import _plt
+
+    plt = _plt()
+    d = dmap[dmap["record_s"] == record_s]
+    channels = sorted(d["channel"].unique(), reverse=True)   # vibration first
+    loads = list(dict.fromkeys(d.sort_values("gear_torque_Nm")["load"]))
+    levels = sorted({c for c in d["smallest_crack_pct"].dropna()})
+    fig, axes = plt.subplots(len(channels), len(loads), figsize=(3.3 * len(loads), 0.32 * 14 * len(channels) + 1),
+                             squeeze=False)
+    cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
+    for i, ch in enumerate(channels):
+        for j, load in enumerate(loads):
+            g = d[(d["channel"] == ch) & (d["load"] == load)]
+            snrs = sorted(g["snr_db"].unique())
+            meths = list(dict.fromkeys(g["method"]))
+            grid = g.pivot_table(index="method", columns="snr_db", values="smallest_crack_pct", aggfunc="first",
+                                 dropna=False).reindex(index=meths, columns=snrs)
+            ax = axes[i][j]
+            ax.imshow(np.ma.masked_invalid(grid.to_numpy(float)), cmap=cmap, vmin=0, vmax=max(levels or [60]),
+                      aspect="auto")
+            for (r, c), v in np.ndenumerate(grid.to_numpy(float)):
+                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6)
+            ref = g["snr_reference"].iloc[0]
+            ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
+            ax.set_yticks(range(len(meths)), meths if j == 0 else [""] * len(meths), fontsize=6)
+            ax.set_title(f"{ch}, {load}", fontsize=8)
+            ax.set_xlabel(f"SNR, dB ({ref.replace('_', ' ')} part)" if ref == "fluctuating"
+                          else f"SNR, dB ({ref.replace('_', ' ')})", fontsize=7)
+    fig.suptitle(f"Smallest crack level (%) detected, AUC >= {AUC_DETECTED:g}, record {record_s:g} s "
+                 "('-': none up to the largest level)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _md(df: pd.DataFrame) -> str:
+    from cemg.study.report import _table_md
+
+    return _table_md(df)
+
+
+def summary_table(dmap: pd.DataFrame) -> pd.DataFrame:
+    """Best method per channel, load, record length: the smallest crack level per SNR (columns)."""
+    a = dmap[dmap["method"] == "any"].copy()
+    a["column"] = [_snr_text(s, r) for s, r in zip(a["snr_db"], a["snr_reference"])]
+    order = list(dict.fromkeys(a.sort_values("snr_db")["column"]))
+    wide = a.pivot_table(index=["channel", "load", "record_s"], columns="column", values="smallest_detected",
+                         aggfunc="first").reindex(columns=order).reset_index()
+    return wide
+
+
+def lowest_snr(dmap: pd.DataFrame, channel: str, crack: float, load: str, record_s: float):
+    """The lowest finite SNR at which some method of ``channel`` detects ``crack`` (or less) and every higher
+    SNR does too; None when no SNR (noise-free aside) does."""
+    a = dmap[(dmap["method"] == "any") & (dmap["channel"] == channel) & (dmap["load"] == load)
+             & (dmap["record_s"] == record_s)].sort_values("snr_db")
+    ok = [(s, np.isfinite(v) and v <= crack) for s, v in zip(a["snr_db"], a["smallest_crack_pct"])]
+    best = None
+    for s, hit in reversed(ok):
+        if not hit:
+            break
+        if np.isfinite(s):
+            best = s
+    return best
+
+
+def map_section(dmap: pd.DataFrame, methods: pd.DataFrame, figures: dict, out: Path) -> list:
+    """The report section: settings, the summary table, the numbers of current against vibration and why."""
+    from cemg.analysis.statistics import auc_chance_rate
+
+    ref = dmap["snr_reference"].iloc[0]
+    n_h = int(dmap.loc[np.isfinite(dmap["snr_db"]), "n_healthy"].max())
+    n_c = int(dmap.loc[np.isfinite(dmap["snr_db"]), "n_cracked"].max())
+    n_methods = dmap[dmap["method"] != "any"].groupby("channel")["method"].nunique().to_dict()
+    n_cells = int(((dmap["method"] != "any") & np.isfinite(dmap["snr_db"])).sum()) * \
+        (len([c for c in dmap.columns if c.startswith("auc_")]))
+    chance = auc_chance_rate(AUC_DETECTED, n_h, n_c)
+    loads = list(dict.fromkeys(dmap.sort_values("gear_torque_Nm")["load"]))
+    lengths = sorted(dmap["record_s"].unique())
+    lines = ["## The detectability map", "",
+             f"Smallest crack level detected by each channel x method (AUC >= {AUC_DETECTED:g} of {n_h} healthy "
+             f"against {n_c} cracked records, one per noise seed), per load ({', '.join(loads)}), record length "
+             f"({', '.join(f'{T:g} s' for T in lengths)}; the shorter record is the first part of the longer "
+             f"run) and SNR. **SNR convention: relative to the {ref.replace('_', ' ')} "
+             f"{'part of each channel (the mean removed)' if ref == 'fluctuating' else 'signal'}**; "
+             "`map.csv` gives every cell's SNR both ways (`snr_as_given_db`, `snr_fluctuating_db`).", "",
+             f"The AUC's resolution is 1/{n_h * n_c} = {1 / (n_h * n_c):.3g}; a method with no effect reaches "
+             f"AUC >= {AUC_DETECTED:g} with probability {chance:.2g} on these sizes, so among the map's "
+             f"{n_cells} finite-SNR (cell, level) tests about {chance * n_cells:.1f} detections are expected by "
+             f"chance ({', '.join(f'{k}: {v} methods' for k, v in n_methods.items())}; the 'any' row takes the "
+             "best of them). Noise-free cells have one record per level: there a detection means only that "
+             "the feature moves the expected way (deterministic, no statistics).", ""]
+    for key, path in figures.items():
+        lines += [f"![detectability {key}]({path.relative_to(out).as_posix()})", ""]
+    lines += ["Best method per channel (`method = any`), smallest crack detected:", "", _md(summary_table(dmap)), ""]
+    lines += _comparison(dmap, methods, loads, lengths, ref)
+    return lines
+
+
+def _comparison(dmap, methods, loads, lengths, ref) -> list:
+    """Where current-based diagnosis matches vibration-based diagnosis, where it fails, and why."""
+    T = max(lengths)
+    lines = ["### Current against vibration", ""]
+    matches, fails = [], []
+    for load in loads:
+        for crack in sorted(c for c in dmap["smallest_crack_pct"].dropna().unique() if c > 0) or [60.0]:
+            v = lowest_snr(dmap, "vibration", crack, load, T)
+            c = lowest_snr(dmap, "current", crack, load, T)
+            txt = (f"{load}, crack <= {crack:g} %, {T:g} s: vibration from "
+                   f"{'never' if v is None else _snr_text(v, ref)}, current from "
+                   f"{'never' if c is None else _snr_text(c, ref)}")
+            (matches if (c is not None and v is not None and c <= v + 10) else fails).append(txt)
+    lines += ["Lowest SNR from which some method detects the crack at every higher SNR (record "
+              f"{T:g} s):", ""]
+    lines += [f"* {t}" for t in matches + fails] + [""]
+    lines += [f"Current matches vibration (within 10 dB) in {len(matches)} of {len(matches) + len(fails)} "
+              f"(load, level) pairs; it fails in {len(fails)}.", ""]
+    lines += _physics(methods, T)
+    return lines
+
+
+def _physics(methods: pd.DataFrame, T: float) -> list:
+    """The sideband levels that decide the current: noise-free dBc of f_s +- f_p per load and crack, against
+    the floor of a noisy record of length T."""
+    cur = methods[(methods["channel"] == "current") & (methods["record_s"].round(6) == round(T, 6))]
+    lines = ["Why (the torque path from the mesh to the air gap): the crack changes the mesh stiffness once "
+             "per pinion revolution; the mesh force varies, and its torque reaches the motor only through the "
+             "motor-pinion shaft torsion (`K_t`, `C_t`) and the rotor inertia, which pass the pinion-rate "
+             "torque variation to the rotor speed attenuated, and the air-gap torque and the stator current "
+             "follow the rotor speed through the machine's electrical time constants. In the current the "
+             "crack is a pair of sidebands at f_s +- f_p; a method sees it only where those sidebands stand "
+             "above the noise floor of the record, which falls by 10 log10(T) dB per bin with the record "
+             "length T and rises 1 dB per dB of SNR lost. The vibration sees the mesh force directly.", ""]
+    if cur.empty or "mcsa_sideband_db" not in cur:
+        return lines
+    free = cur[~np.isfinite(cur["snr_db"])]
+    rows = []
+    for (torque, crack), g in free.groupby(["gear_torque_Nm", "crack_percent"]):
+        rows.append(dict(gear_torque_Nm=torque, crack_pct=crack, sideband_dbc=g["mcsa_sideband_db"].mean()))
+    tab = pd.DataFrame(rows)
+    if not tab.empty:
+        wide = tab.pivot_table(index="gear_torque_Nm", columns="crack_pct", values="sideband_dbc").round(1)
+        wide.columns = [f"crack {c:g} %" for c in wide.columns]
+        lines += [f"Noise-free first sideband f_s +- f_p of the current, dBc ({T:g} s record), by gear torque "
+                  "(N.m):", "", _md(wide.reset_index()), ""]
+    noisy = cur[np.isfinite(cur["snr_db"]) & (cur["crack_percent"] == 0)]
+    if not noisy.empty:
+        fl = noisy.groupby("snr_db")["mcsa_floor_db"].mean().round(1)
+        lines += ["Noise floor beside the sideband (healthy records, mean over seeds and loads), dBc: "
+                  + ", ".join(f"{_snr_text(s, cur['snr_reference'].iloc[0])}: {v:g}" for s, v in fl.items()), ""]
+    return lines
