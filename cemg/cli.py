@@ -8,6 +8,7 @@
     cemg recover PART        a readable results file from what a killed run left (its .part file)
     cemg stiffness           write the mesh stiffness tables (and the stiffness figure)
     cemg study               the reference study: 8 cases x 2 SNR x 2 channels x seeds
+    cemg study --map         the detectability map: smallest crack detected per channel x method, SNR, load, record
     cemg sweep SPEC.toml [--scheduler tcp://host:port] [--workers N]   a sweep spec, on Dask
 """
 from __future__ import annotations
@@ -113,7 +114,7 @@ def main(argv=None) -> int:
     s.add_argument("-o", "--output", help="where to write it (default: the run's results path)")
     s.set_defaults(func=_recover)
     sub.add_parser("stiffness", help="mesh stiffness tables and figure (see cemg stiffness --help)")
-    sub.add_parser("study", help="the reference study (see cemg study --help)")
+    sub.add_parser("study", help="the reference study, or --map the detectability map (see cemg study --help)")
     sub.add_parser("sweep", help="a sweep spec on Dask: grid, noise, channels, data set (see cemg sweep --help)")
     args = p.parse_args(argv)
     from cemg.fmus.builder import FMUBuildError

@@ -96,6 +96,13 @@ def summary_table(dmap: pd.DataFrame) -> pd.DataFrame:
     return wide
 
 
+def noise_levels(dmap: pd.DataFrame) -> pd.DataFrame:
+    """Per channel and nominal SNR: the mean SNR of the added noise on the fluctuating part and as given, dB."""
+    a = dmap[(dmap["method"] == "any") & np.isfinite(dmap["snr_db"])]
+    t = a.groupby(["channel", "snr_reference", "snr_db"])[["snr_fluctuating_db", "snr_as_given_db"]].mean()
+    return t.round(1).reset_index()
+
+
 def lowest_snr(dmap: pd.DataFrame, channel: str, crack: float, load: str, record_s: float):
     """The lowest finite SNR at which some method of ``channel`` detects ``crack`` (or less) and every higher
     SNR does too; None when no SNR (noise-free aside) does."""
@@ -140,6 +147,9 @@ def map_section(dmap: pd.DataFrame, methods: pd.DataFrame, figures: dict, out: P
     for key, path in figures.items():
         lines += [f"![detectability {key}]({path.relative_to(out).as_posix()})", ""]
     lines += ["Best method per channel (`method = any`), smallest crack detected:", "", _md(summary_table(dmap)), ""]
+    lines += [f"The noise levels both ways (mean over the map's records): SNR on the fluctuating part and as "
+              f"given, dB, per channel (the map's axis is the {ref.replace('_', ' ')} one):", "",
+              _md(noise_levels(dmap)), ""]
     lines += _comparison(dmap, methods, loads, lengths, ref)
     return lines
 
@@ -195,4 +205,15 @@ def _physics(methods: pd.DataFrame, T: float) -> list:
         fl = noisy.groupby("snr_db")["mcsa_floor_db"].mean().round(1)
         lines += ["Noise floor beside the sideband (healthy records, mean over seeds and loads), dBc: "
                   + ", ".join(f"{_snr_text(s, cur['snr_reference'].iloc[0])}: {v:g}" for s, v in fl.items()), ""]
+        if not tab.empty:
+            # white noise: the floor per bin falls 1 dB per dB of SNR and 10 log10 per factor of record length
+            s_top, floor_top = float(fl.index.max()), float(fl.loc[fl.index.max()])
+            big = tab[tab["crack_pct"] == tab["crack_pct"].max()]
+            need = [(t, s_top + (floor_top - sb), T * 10 ** ((sb_gap := floor_top - sb) / 10))
+                    for t, sb in zip(big["gear_torque_Nm"], big["sideband_dbc"])]
+            lines += [f"So the {tab['crack_pct'].max():g} % crack's sideband reaches the floor of a {T:g} s record "
+                      f"only at an SNR of about " + ", ".join(f"{s:+.0f} dB ({t:g} N.m)" for t, s, _ in need)
+                      + f", or, at {_snr_text(s_top, cur['snr_reference'].iloc[0])}, with a record of about "
+                      + ", ".join(f"{L:.3g} s ({t:g} N.m)" for t, _, L in need)
+                      + " (the floor extrapolated from the map's highest SNR, white noise).", ""]
     return lines

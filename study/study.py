@@ -156,7 +156,8 @@ def _check(cfg: StudyConfig) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="cemg study", description=__doc__.split("\n\n")[0])
-    p.add_argument("--output-dir", default="study_output")
+    p.add_argument("--output-dir", default=None, help="output folder (default: study_output; with --map the "
+                                                      "spec's map_output)")
     p.add_argument("--seeds", type=int, default=3, help="number of noise seeds (0 .. n-1), default 3")
     p.add_argument("--duration", type=float, default=None, help="logged duration, s (default: the scenarios' 4 s)")
     p.add_argument("--settle", type=float, default=None, help="settle time, s (default: the scenarios')")
@@ -176,9 +177,11 @@ def main(argv=None) -> int:
     p.add_argument("--map", action="store_true",
                    help="run the detectability map instead (the shipped sweep spec study/sweeps/"
                         "detectability_map.toml; output folder map_output unless --output-dir is given)")
+    argv = sys.argv[1:] if argv is None else list(argv)
     a = p.parse_args(argv)
     if a.map:
-        return _main_map(a, argv or [])
+        return _main_map(a, argv)
+    a.output_dir = a.output_dir or "study_output"
     cfg = StudyConfig(output_dir=Path(a.output_dir), loads=tuple(a.loads), cracks=tuple(a.cracks),
                       snrs_db=tuple(a.snr), snr_reference=a.snr_reference,
                       channels={"vibration": f"mechanical.{a.vibration}", "current": "electrical.i_as"},
@@ -208,9 +211,8 @@ def _main_map(a, argv) -> int:
         print(f"error: cemg study --map: {other} belong to the reference study; the map's settings are in "
               f"study/sweeps/{MAP_SWEEP}.toml (run a changed copy with cemg sweep)", file=sys.stderr)
         return 2
-    out = a.output_dir if "--output-dir" in " ".join(argv) else None
     try:
-        res = run_sweep(MAP_SWEEP, output_dir=out, scheduler=a.scheduler,
+        res = run_sweep(MAP_SWEEP, output_dir=a.output_dir, scheduler=a.scheduler,
                         workers=None if a.scheduler else a.workers, progress=not a.no_progress)
     except (SweepSpecError, SweepError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -533,7 +533,8 @@ def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, 
 def collect_features(tasks: list[Task], task_results: list[dict], kind: str = "features") -> pd.DataFrame:
     """The rows of every analysis of one kind (``"features"`` or ``"methods"``), in plan order, as one table
     (empty when the sweep has none)."""
-    tables = [pd.read_csv(r["path"]) for t, r in zip(tasks, task_results) if t.kind == kind]
+    # run_key is hex text: read as numbers, "089737498623e804" would become +inf (and a mixed column)
+    tables = [pd.read_csv(r["path"], dtype={"run_key": str}) for t, r in zip(tasks, task_results) if t.kind == kind]
     return pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
 
 

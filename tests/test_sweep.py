@@ -283,3 +283,19 @@ def test_dataset_split_is_reproducible_by_seed_and_keeps_recordings_whole():
     assert (a == "test").sum() == 25   # 5 of 20 recordings
     assert not a.equals(assign_split(groups, 0.25, 8))
     assert set(assign_split(groups, 0.0, 7)) == {"train"}
+
+
+def test_run_keys_that_look_like_numbers_stay_text(tmp_path):
+    """A run key such as '089737498623e804' was read back as the float +inf beside other keys read as text,
+    and writing methods.parquet failed at the end of the full detectability map."""
+    from types import SimpleNamespace
+
+    from cemg.study.sweep import collect_features
+
+    paths = []
+    for i, key in enumerate(["089737498623e804", "bb3312fe1998d106"]):
+        paths.append(tmp_path / f"{i}.csv")
+        pd.DataFrame(dict(x=[float(i)], run_key=[key])).to_csv(paths[-1], index=False)
+    table = collect_features([SimpleNamespace(kind="methods")] * 2, [{"path": str(p)} for p in paths], "methods")
+    assert list(table["run_key"]) == ["089737498623e804", "bb3312fe1998d106"]
+    table.to_parquet(tmp_path / "m.parquet")
