@@ -19,6 +19,8 @@ Cache keys (everything that determines an artefact, docs/sweeps.md):
   resources changes no run that does not use it); the master's code; the cemg version;
 * an analysis: its run's key, the channel, SNR, seed and noise seed, the analysis settings and the
   analysis code;
+* a methods row set (``[analysis] methods = true``): the same, with the methods' settings (no VMD setting)
+  and the record lengths;
 * a window set: its run's key, the channels, SNR, seed, noise seeds, the data-set settings and the code.
 """
 from __future__ import annotations
@@ -261,7 +263,12 @@ def plan_tasks(spec: SweepSpec, points: list[Point]) -> list[Task]:
                               "snr_db": snr, "seed": seed, "noise_seed": noise_seed(p, name, snr, seed),
                               "analysis": spec.analysis_settings(), "labels": p.labels,
                               "code": _code_version("cemg.analysis", "cemg.study.sweep")}
-                    tasks.append(Task("features", p, snr, seed, name, inputs))
+                    if spec.chain:
+                        tasks.append(Task("features", p, snr, seed, name, inputs))
+                    if spec.methods:
+                        m_inputs = {**inputs, "artefact": "methods", "analysis": spec.methods_settings(),
+                                    "record_lengths_s": spec.record_lengths_s}
+                        tasks.append(Task("methods", p, snr, seed, name, m_inputs))
                 if spec.dataset is not None:
                     inputs = {"artefact": "windows", "run": p.run_key, "channels": spec.channels,
                               "angle_channel": spec.angle_channel, "snr_db": snr, "seed": seed,
@@ -294,41 +301,84 @@ def _columns_of(run_path: str, columns: list) -> tuple:
     return read_results(run_path, columns=[c for c in dict.fromkeys(columns) if c in have])
 
 
+def _record_of(run: dict, inputs: dict, crack_percent) -> tuple:
+    """(signal, angle, sampling rate Hz, mesh order, results metadata) of one task's channel, checked: the
+    channel and the angle were logged, and the FMU simulated the crack the point is labelled with."""
+    from cemg.analysis.sampling import sampling_rate
+    from cemg.study.run_analysis import mesh_order_of
+
+    a = inputs["analysis"]
+    col, angle = inputs["column"], a["angle_channel"]
+    df, meta = _columns_of(run["path"], [col, angle, CRACK_CHANNEL])
+    for c in (col, angle):
+        if c not in df:
+            raise ValueError(f"{run['path']}: channel {c!r} was not logged")
+    if crack_percent is not None and CRACK_CHANNEL in df:
+        crack_fmu = float(df[CRACK_CHANNEL].iloc[0])   # what the FMU simulated, not what the label says
+        if abs(crack_fmu - crack_percent) > 1e-9:
+            raise ValueError(f"{run['path']}: the GearPair FMU simulated a {crack_fmu:g} % crack (its "
+                             f"table's header) but the case is labelled {crack_percent:g} %")
+    order = a["mesh_order"] if a["mesh_order"] is not None else mesh_order_of(meta, angle.split(".")[0])
+    return df[col].to_numpy(), df[angle].to_numpy(), sampling_rate(df["time"].to_numpy()), order, meta
+
+
+def _label(table: pd.DataFrame, inputs: dict) -> pd.DataFrame:
+    """The task's SNR, seed index, signal, labels and run key as columns of its table."""
+    table["snr_db"] = inputs["snr_db"]   # +inf: the noise-free baseline
+    table["noise_seed"] = table["seed"]
+    table["seed"] = int(inputs["seed"])   # the sweep's seed index; the noise itself comes from noise_seed
+    table.insert(0, "signal", inputs["column"])
+    for k, v in reversed(list(inputs["labels"].items())):
+        table.insert(0, k, v)
+    table["run_key"] = inputs["run"][:16]
+    return table
+
+
 def analyse_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_percent) -> dict:
     """One (point, channel, SNR, seed): noise -> VMD -> TSA -> LE, CD, indicators
     (:func:`cemg.analysis.pipeline.analyse_signal`), one CSV table with the labels and settings as columns."""
     def write(tmp: Path):
         from cemg.analysis.pipeline import analyse_signal
-        from cemg.analysis.sampling import sampling_rate
-        from cemg.study.run_analysis import mesh_order_of
 
         a = inputs["analysis"]
-        col, angle = inputs["column"], a["angle_channel"]
-        df, meta = _columns_of(run["path"], [col, angle, CRACK_CHANNEL])
-        for c in (col, angle):
-            if c not in df:
-                raise ValueError(f"{run['path']}: channel {c!r} was not logged")
-        if crack_percent is not None and CRACK_CHANNEL in df:
-            crack_fmu = float(df[CRACK_CHANNEL].iloc[0])   # what the FMU simulated, not what the label says
-            if abs(crack_fmu - crack_percent) > 1e-9:
-                raise ValueError(f"{run['path']}: the GearPair FMU simulated a {crack_fmu:g} % crack (its "
-                                 f"table's header) but the case is labelled {crack_percent:g} %")
-        order = a["mesh_order"] if a["mesh_order"] is not None else mesh_order_of(meta, angle.split(".")[0])
+        x, angle, fs, order, _ = _record_of(run, inputs, crack_percent)
         snr = inputs["snr_db"]
-        table = analyse_signal(df[col].to_numpy(), sampling_rate(df["time"].to_numpy()), df[angle].to_numpy(),
-                               snr_db=snr if math.isfinite(snr) else None, seed=inputs["noise_seed"],
-                               K=a["K"], vmd_options=a["vmd_options"], points_per_rev=a["points_per_rev"],
-                               channel=inputs["channel"], mesh_order=order)
-        table["snr_db"] = snr   # +inf: the noise-free baseline
-        table["noise_seed"] = table["seed"]
-        table["seed"] = int(inputs["seed"])   # the sweep's seed index; the noise itself comes from noise_seed
-        table.insert(0, "signal", col)
-        for k, v in reversed(list(inputs["labels"].items())):
-            table.insert(0, k, v)
-        table["run_key"] = inputs["run"][:16]
-        table.to_csv(tmp, index=False)
+        table = analyse_signal(x, fs, angle, snr_db=snr if math.isfinite(snr) else None, seed=inputs["noise_seed"],
+                               snr_reference=a["snr_reference"], K=a["K"], vmd_options=a["vmd_options"],
+                               points_per_rev=a["points_per_rev"], channel=inputs["channel"], mesh_order=order)
+        _label(table, inputs).to_csv(tmp, index=False)
 
     path, computed = ArtefactCache(cache_root).ensure("features", stem, ".csv", inputs, write)
+    return {"path": str(path), "computed": computed}
+
+
+def methods_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_percent) -> dict:
+    """One (point, channel, SNR, seed): the diagnosis methods beside LE/CD
+    (:func:`cemg.analysis.pipeline.analyse_methods`: TSA indicators and orders, envelope orders, MCSA for a
+    current) with the same noise seed as the chain, so on the very noisy record the chain sees; one row per
+    record length of ``record_lengths_s`` (the first T seconds of the run; None: the whole run). The noise
+    of a shorter record is drawn afresh from the same seed and scaled to the SNR of that record."""
+    def write(tmp: Path):
+        from cemg.analysis.pipeline import analyse_methods
+        from cemg.study.run_analysis import supply_freq_of
+
+        a = inputs["analysis"]
+        x, angle, fs, order, meta = _record_of(run, inputs, crack_percent)
+        f_s = supply_freq_of(meta) if inputs["column"].startswith("electrical.") else None
+        snr = inputs["snr_db"]
+        rows = []
+        for T in inputs["record_lengths_s"] or [None]:
+            n = x.size if T is None else int(round(T * fs))
+            if n > x.size:
+                raise ValueError(f"{run['path']}: record length {T} s is longer than the logged "
+                                 f"{x.size / fs:g} s (analysis.record_lengths_s)")
+            rows.append(analyse_methods(x[:n], fs, angle[:n], snr_db=snr if math.isfinite(snr) else None,
+                                        seed=inputs["noise_seed"], snr_reference=a["snr_reference"],
+                                        mesh_order=order, supply_freq_hz=f_s, channel=inputs["channel"],
+                                        points_per_rev=a["points_per_rev"]))
+        _label(pd.concat(rows, ignore_index=True), inputs).to_csv(tmp, index=False)
+
+    path, computed = ArtefactCache(cache_root).ensure("methods", stem, ".csv", inputs, write)
     return {"path": str(path), "computed": computed}
 
 
@@ -351,6 +401,7 @@ class SweepResult:
     counts: dict               # artefact kind -> {"computed": n, "reused": n}
     artefacts: dict            # artefact kind -> the cached files this sweep used, in plan order
     written: dict = field(default_factory=dict)
+    methods: pd.DataFrame = field(default_factory=pd.DataFrame)   # the methods rows (empty without methods)
 
 
 def _client(scheduler: str | None, workers: int | None):
@@ -375,14 +426,15 @@ def _client(scheduler: str | None, workers: int | None):
 
 
 def _stem(task: Task) -> str:
-    what = task.channel if task.kind == "features" else "windows"
+    what = task.channel if task.kind != "windows" else "windows"
     return f"{task.point.name}_{what}_snr{task.snr_db:+g}_seed{task.seed}"
 
 
 def _submit_args(root: str, t: Task) -> tuple:
     """(function, arguments after the run's result) of a task."""
-    if t.kind == "features":
-        return analyse_task, (root, _stem(t), t.inputs, t.point.crack_percent)
+    if t.kind in ("features", "methods"):
+        fn = analyse_task if t.kind == "features" else methods_task
+        return fn, (root, _stem(t), t.inputs, t.point.crack_percent)
     return windows_task, (root, _stem(t), t.inputs)
 
 
@@ -483,10 +535,12 @@ def execute(spec: SweepSpec, cache_root: Path, *, scheduler: str | None = None, 
     return points, tasks, run_results, task_results, counts
 
 
-def collect_features(tasks: list[Task], task_results: list[dict]) -> pd.DataFrame:
-    """The feature rows of every analysis, in plan order, as one table."""
-    tables = [pd.read_csv(r["path"]) for t, r in zip(tasks, task_results) if t.kind == "features"]
-    return pd.concat(tables, ignore_index=True)
+def collect_features(tasks: list[Task], task_results: list[dict], kind: str = "features") -> pd.DataFrame:
+    """The rows of every analysis of one kind (``"features"`` or ``"methods"``), in plan order, as one table
+    (empty when the sweep has none)."""
+    # run_key is hex text: read as numbers, "089737498623e804" would become +inf (and a mixed column)
+    tables = [pd.read_csv(r["path"], dtype={"run_key": str}) for t, r in zip(tasks, task_results) if t.kind == kind]
+    return pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
 
 
 def run_sweep(spec: SweepSpec | str | Path, *, output_dir: str | Path | None = None,
@@ -503,12 +557,17 @@ def run_sweep(spec: SweepSpec | str | Path, *, output_dir: str | Path | None = N
     points, tasks, run_results, task_results, counts = execute(spec, cache_root, scheduler=scheduler,
                                                                workers=workers, progress=progress, backend=backend)
     features = collect_features(tasks, task_results)
-    write_atomic(out / "features.parquet", lambda p: features.to_parquet(p, index=False))
+    if spec.chain:
+        write_atomic(out / "features.parquet", lambda p: features.to_parquet(p, index=False))
+    methods = collect_features(tasks, task_results, "methods")
     artefacts = {"runs": [Path(r["path"]) for r in run_results]}
     for t, r in zip(tasks, task_results):
         artefacts.setdefault(t.kind, []).append(Path(r["path"]))
     res = SweepResult(out, features, {p.index: Path(r["path"]) for p, r in zip(points, run_results)}, points,
-                      counts, artefacts, {"features": out / "features.parquet"})
+                      counts, artefacts, {"features": out / "features.parquet"} if spec.chain else {}, methods)
+    if spec.methods:
+        write_atomic(out / "methods.parquet", lambda p: methods.to_parquet(p, index=False))
+        res.written["methods"] = out / "methods.parquet"
     if spec.dataset is not None:
         from cemg.study.dataset import write_dataset
 

@@ -14,6 +14,10 @@
     [analysis]
     channels = ["mechanical.y_p", "electrical.i_as"]   # logged variables, or a table name = variable
     vmd_K = 5
+    snr_reference = "as_given"    # or "fluctuating": what the SNR is relative to (cemg.analysis.noise)
+    methods = true                # also the methods beside LE/CD per record (cemg.analysis.pipeline.analyse_methods)
+    chain = true                  # false: no VMD -> LE/CD chain (a methods-only sweep such as the map)
+    record_lengths_s = [4, 8]     # methods on the first T s of each run too (default: the whole run)
     [dataset]                     # optional: labelled signal windows (one pinion revolution per row)
     enabled = true
     [output]
@@ -36,7 +40,8 @@ except ModuleNotFoundError:  # Python < 3.11
 SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
 CASE_AXES = ("crack_percent", "crack_start", "load", "gear_torque_Nm", "V_ll_V", "f_s_Hz")
 TOP_KEYS = {"sweep", "simulation", "grid", "noise", "analysis", "dataset", "output"}
-ANALYSIS_KEYS = {"channels", "vmd_K", "vmd_options", "points_per_rev", "angle_channel", "mesh_order"}
+ANALYSIS_KEYS = {"channels", "vmd_K", "vmd_options", "points_per_rev", "angle_channel", "mesh_order",
+                 "snr_reference", "methods", "chain", "record_lengths_s"}
 DATASET_KEYS = {"enabled", "points_per_rev", "test_fraction", "split_seed", "max_revolutions"}
 
 
@@ -57,6 +62,10 @@ class SweepSpec:
     points_per_rev: int = 4000       # TSA points per pinion revolution
     angle_channel: str = "mechanical.theta_p"
     mesh_order: int | None = None    # None: the run's own Z_p
+    snr_reference: str = "as_given"  # what the SNR is relative to (cemg.analysis.noise.REFERENCES)
+    methods: bool = False            # also one row of diagnosis methods per (point, channel, SNR, seed)
+    chain: bool = True               # the VMD -> TSA -> LE/CD chain per (point, channel, SNR, seed)
+    record_lengths_s: list | None = None   # methods on the first T s of each run; None: the whole run
     simulation: dict = field(default_factory=dict)
     dataset: dict | None = None      # None: no data set; else the [dataset] settings with defaults
     output_dir: Path | None = None
@@ -76,8 +85,12 @@ class SweepSpec:
 
     def analysis_settings(self) -> dict:
         """What an analysis depends on besides its signal (part of its cache key)."""
-        return {"K": self.K, "vmd_options": self.vmd_options, "points_per_rev": self.points_per_rev,
-                "angle_channel": self.angle_channel, "mesh_order": self.mesh_order}
+        return {"K": self.K, "vmd_options": self.vmd_options, **self.methods_settings()}
+
+    def methods_settings(self) -> dict:
+        """What a methods row depends on besides its signal (part of its cache key; no VMD setting)."""
+        return {"points_per_rev": self.points_per_rev, "angle_channel": self.angle_channel,
+                "mesh_order": self.mesh_order, "snr_reference": self.snr_reference}
 
 
 def shipped_sweep(name_or_path: str | Path) -> Path:
@@ -192,6 +205,26 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     if mesh_order is not None and (isinstance(mesh_order, bool) or not isinstance(mesh_order, int) or mesh_order < 1):
         raise err("analysis.mesh_order", f"= {mesh_order!r} must be a positive integer (teeth on the averaged shaft)")
 
+    from cemg.analysis.noise import REFERENCES
+
+    snr_reference = ana.get("snr_reference", "as_given")
+    if snr_reference not in REFERENCES:
+        raise err("analysis.snr_reference", f"= {snr_reference!r}; allowed {list(REFERENCES)}")
+    methods = ana.get("methods", False)
+    if not isinstance(methods, bool):
+        raise err("analysis.methods", f"= {methods!r} must be true or false")
+    chain = ana.get("chain", True)
+    if not isinstance(chain, bool) or not (chain or methods):
+        raise err("analysis.chain", f"= {chain!r} must be true or false, and true unless methods = true")
+    lengths = ana.get("record_lengths_s")
+    if lengths is not None:
+        if not methods or not isinstance(lengths, list) or not lengths or any(
+                isinstance(T, bool) or not isinstance(T, (int, float)) or not 0 < T < math.inf for T in lengths) \
+                or len(set(lengths)) != len(lengths):
+            raise err("analysis.record_lengths_s", f"= {lengths!r} must be a list of distinct positive record "
+                                                   "lengths in s (with methods = true)")
+        lengths = sorted(float(T) for T in lengths)
+
     sim = table("simulation")
     ds = table("dataset", DATASET_KEYS)
     dataset = None
@@ -213,5 +246,7 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     output_dir = Path(out["dir"]) if "dir" in out else None
     return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()}, snrs_db=snrs,
                      seeds=seeds, channels=dict(channels), K=K, vmd_options=vmd_options, points_per_rev=ppr,
-                     angle_channel=angle, mesh_order=mesh_order, simulation=dict(sim), dataset=dataset,
+                     angle_channel=angle, mesh_order=mesh_order,
+                     snr_reference=snr_reference, methods=methods, chain=chain, record_lengths_s=lengths,
+                     simulation=dict(sim), dataset=dataset,
                      output_dir=output_dir)

@@ -50,6 +50,29 @@ def test_every_output_exists_and_is_consistent(small_study):
     assert len(list((out / "runs").glob("*.parquet"))) == 2
 
 
+def test_methods_run_beside_the_chain_on_the_same_noisy_record(small_study):
+    """The merged study: one methods row per (case, channel, SNR, seed), drawn with the chain's noise seed,
+    with the SNR convention stated, scored in methods_auc.csv and the report; study.json is strict JSON."""
+    import json
+
+    res, cfg, _ = small_study
+    out = cfg["output_dir"]
+    features = pd.read_csv(out / "features.csv")
+    methods = pd.read_csv(out / "methods.csv")
+    keys = ["case", "channel", "snr_db", "seed"]
+    assert len(methods) == 2 * 2 * 2 and not methods.duplicated(keys).any()
+    chain_seeds = features.groupby(keys)["noise_seed"].first()
+    pd.testing.assert_series_equal(methods.set_index(keys)["noise_seed"].sort_index(), chain_seeds.sort_index())
+    assert set(methods["snr_reference"]) == {"as_given"}
+    # the current's rows carry MCSA; 0.2 s is too short to resolve f_s +- f_p, and the rows say so
+    cur = methods[methods["channel"] == "current"]
+    assert (cur["mcsa_readable"] == 0).all() and cur["mcsa_sideband_db"].isna().all()
+    assert methods.loc[methods["channel"] == "vibration", "tsa_kurtosis"].notna().all()
+    assert (out / "methods_auc.csv").is_file()
+    assert "Methods beside LE/CD" in (out / "report.md").read_text()
+    json.loads((out / "study.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+
+
 def test_resume_redoes_only_missing_work_and_gives_identical_tables(small_study):
     res, cfg, _ = small_study
     out = cfg["output_dir"]

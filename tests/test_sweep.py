@@ -28,7 +28,7 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 PY = sys.executable
-DASK = str(Path(sys.executable).with_name("dask"))
+DASK = [PY, "-m", "dask"]   # the dask command of this interpreter (a venv may not have it on its bin/)
 SPEC = """
 [sweep]
 scenario = "default"
@@ -78,11 +78,11 @@ def cluster(tmp_path_factory, gear_fmu, motor_fmu):
     log = tmp_path_factory.mktemp("dask_logs")
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    procs = {"scheduler": subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+    procs = {"scheduler": subprocess.Popen([*DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                             "--no-dashboard"], stdout=open(log / "scheduler.log", "w"),
                                            stderr=subprocess.STDOUT, env=_env(), start_new_session=True)}
     for name in ("w1", "w2"):
-        procs[name] = subprocess.Popen([DASK, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1",
+        procs[name] = subprocess.Popen([*DASK, "worker", addr, "--nthreads", "1", "--host", "127.0.0.1",
                                         "--no-dashboard", "--name", name], stdout=open(log / f"{name}.log", "w"),
                                        stderr=subprocess.STDOUT, env=_env(), start_new_session=True)
     try:
@@ -250,6 +250,10 @@ def test_a_killed_worker_costs_only_its_task(cluster, embedded, tmp_path):
     (lambda d: d["analysis"].update(vmd_K=0), "analysis.vmd_K = 0 must be an integer in 1..20"),
     (lambda d: d["analysis"].update(channels=["y_p"]), "analysis.channels entry 'y_p'"),
     (lambda d: d.pop("analysis"), r"\[analysis\] is missing"),
+    (lambda d: d["analysis"].update(snr_reference="peak"), r"analysis.snr_reference = 'peak'; allowed \['as_given'"),
+    (lambda d: d["analysis"].update(methods="yes"), "analysis.methods = 'yes' must be true or false"),
+    (lambda d: d["analysis"].update(chain=False), "analysis.chain = False must be .* true unless methods"),
+    (lambda d: d["analysis"].update(methods=True, record_lengths_s=[4, -1]), "analysis.record_lengths_s"),
 ])
 def test_bad_spec_is_refused_naming_file_and_key(tmp_path, edit, message):
     doc = tomllib.loads(write_spec(tmp_path / "s.toml").read_text())
@@ -279,3 +283,19 @@ def test_dataset_split_is_reproducible_by_seed_and_keeps_recordings_whole():
     assert (a == "test").sum() == 25   # 5 of 20 recordings
     assert not a.equals(assign_split(groups, 0.25, 8))
     assert set(assign_split(groups, 0.0, 7)) == {"train"}
+
+
+def test_run_keys_that_look_like_numbers_stay_text(tmp_path):
+    """A run key such as '089737498623e804' was read back as the float +inf beside other keys read as text,
+    and writing methods.parquet failed at the end of the full detectability map."""
+    from types import SimpleNamespace
+
+    from cemg.study.sweep import collect_features
+
+    paths = []
+    for i, key in enumerate(["089737498623e804", "bb3312fe1998d106"]):
+        paths.append(tmp_path / f"{i}.csv")
+        pd.DataFrame(dict(x=[float(i)], run_key=[key])).to_csv(paths[-1], index=False)
+    table = collect_features([SimpleNamespace(kind="methods")] * 2, [{"path": str(p)} for p in paths], "methods")
+    assert list(table["run_key"]) == ["089737498623e804", "bb3312fe1998d106"]
+    table.to_parquet(tmp_path / "m.parquet")
