@@ -122,7 +122,6 @@ def main(argv=None) -> int:
     from cemg.cosim.results import ResultsFileError
     from cemg.cosim.scenario import ScenarioError
     from cemg.study.case import CaseError
-    from cemg.cosim.cosim_master import CosimError
 
     if getattr(args, "names", None):
         unknown = [n for n in args.names if n not in MODELS]

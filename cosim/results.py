@@ -376,8 +376,8 @@ def _open(path):
     try:
         schema = pq.read_schema(p)
     except (pa.ArrowException, OSError) as exc:
-        hint = (f"; it is the temporary file of a run that was killed: recover it with "
-                f"cemg.cosim.results.recover_results") if p.name.endswith(PART_SUFFIX) else ""
+        hint = ("; it is the temporary file of a run that was killed: recover it with "
+                "cemg.cosim.results.recover_results") if p.name.endswith(PART_SUFFIX) else ""
         raise ResultsFileError(f"not a results file (not a readable Parquet file): {p}: {exc}{hint}") from None
     raw = (schema.metadata or {}).get(METADATA_KEY)
     if raw is None:

@@ -21,7 +21,6 @@ leading tooth is the '+' neighbour of the trailing one, for the driven gear it i
 from __future__ import annotations
 
 import functools
-import math
 from pathlib import Path
 
 import numpy as np

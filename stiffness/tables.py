@@ -1,13 +1,12 @@
 """Reference mesh stiffness tables (:mod:`cemg.stiffness.table_file` format) and the seed Fig. 3 style figure."""
 from __future__ import annotations
 
-import math
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from cemg.stiffness.table_file import StiffnessTable, write_table
+from cemg.stiffness.table_file import write_table
 
 from .geometry import GearPair
 from .model import LOAD_PRESETS_NM, StiffnessOptions, compute_mesh_stiffness, default_n_points

@@ -209,7 +209,7 @@ def _physics(methods: pd.DataFrame, T: float) -> list:
             # white noise: the floor per bin falls 1 dB per dB of SNR and 10 log10 per factor of record length
             s_top, floor_top = float(fl.index.max()), float(fl.loc[fl.index.max()])
             big = tab[tab["crack_pct"] == tab["crack_pct"].max()]
-            need = [(t, s_top + (floor_top - sb), T * 10 ** ((sb_gap := floor_top - sb) / 10))
+            need = [(t, s_top + (floor_top - sb), T * 10 ** ((floor_top - sb) / 10))
                     for t, sb in zip(big["gear_torque_Nm"], big["sideband_dbc"])]
             lines += [f"So the {tab['crack_pct'].max():g} % crack's sideband reaches the floor of a {T:g} s record "
                       f"only at an SNR of about " + ", ".join(f"{s:+.0f} dB ({t:g} N.m)" for t, s, _ in need)

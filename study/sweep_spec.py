@@ -188,7 +188,7 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
                                        "name = \"alias.name\"")
     for name, col in channels.items():
         if col.count(".") != 1:
-            raise err(f"analysis.channels", f"entry {col!r} must be a qualified variable alias.name")
+            raise err("analysis.channels", f"entry {col!r} must be a qualified variable alias.name")
     K = ana.get("vmd_K", 5)
     if isinstance(K, bool) or not isinstance(K, int) or not 1 <= K <= 20:
         raise err("analysis.vmd_K", f"= {K!r} must be an integer in 1..20")
