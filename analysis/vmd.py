@@ -8,12 +8,18 @@ sweep with vmdpy's running accumulator, the same dual ascent and the same stoppi
 is storage and speed only:
 
 * vmdpy keeps every iterate (``u_hat_plus`` is ``500 x 2N x K`` complex: ~30 GiB for N = 400,000);
-  this module keeps two (the current and the previous one, because vmdpy returns the previous one,
-  see ``iterate`` below).
+  this module keeps one, updated in place: a sweep's mode update at one frequency bin reads only that
+  bin and the K centre frequencies, so the Gauss-Seidel sweep can overwrite each old mode with the new
+  one block by block (see ``_sweep``). vmdpy returns the iterate *before* its last sweep (see
+  ``iterate`` below); the kernel gets it without a second live iterate: the sweep that is last by the
+  iteration cap sums without writing, and when the stopping rule ends the loop earlier it remakes that
+  iterate from a checkpoint copy taken every ``_CHECKPOINT`` sweeps (bit for bit: the sweeps are
+  deterministic). Writing over the one iterate moves about a third fewer bytes per sweep than reading
+  one buffer and writing another (no write-allocate traffic).
 * Only the non-negative-frequency half of the mirrored spectrum is ever non-zero in vmdpy (``f_hat_plus``
   zeroes the negative half, and every update keeps it zero), so only that half (``N`` bins of the
   ``2N``-point mirrored signal, i.e. ``rfft`` bins ``0 .. N-1``) is stored and updated.
-* The per-mode updates of one sweep are fused in one compiled kernel (numba, ``cache=True``), blocked
+* The per-mode updates of one sweep are made in one compiled kernel (numba, ``cache=True``), blocked
   over frequency bins so that each block stays in cache while the ``K`` modes are updated.
 
 Results equal vmdpy's to rounding (the kernel reassociates the sums of the centre-frequency update and
@@ -50,7 +56,8 @@ from numba import njit
 __all__ = ["VMDResult", "vmd", "penalty_factor_to_alpha", "alpha_to_penalty_factor"]
 
 _EPS = float(np.spacing(1.0))  # vmdpy's np.spacing(1): the initial uDiff and its additive floor
-_BLOCK = 512                   # frequency bins per cache block of the fused kernel
+_BLOCK = 2048                  # frequency bins per cache block of a sweep (K modes of a block stay in L2)
+_CHECKPOINT = 32               # sweeps between the copies that let the kernel remake the iterate before the last
 
 
 def penalty_factor_to_alpha(penalty_factor):
@@ -126,8 +133,9 @@ def _mode_update(f_re, f_im, s_re, s_im, lam_re, lam_im, fr, o_re, o_im, w_re, w
     """One mode over one block of bins: the Wiener-filter update and the partial sums.
 
     ``u_k^{n+1} = (f_hat_plus - sum_uk - lambda_hat/2) / (1 + alpha_k (freqs - omega_k^n)^2)``
-    (vmdpy; paper Algorithm 2, first update). Returns the block's sums of ``freqs |u|^2``,
-    ``|u|^2``, ``|u^{n+1} - u^n|^2`` and ``|u^n|^2``.
+    (vmdpy; paper Algorithm 2, first update), read from the old mode ``o`` and written to the block
+    buffer ``w``. Returns the block's sums of ``freqs |u|^2``, ``|u|^2``, ``|u^{n+1} - u^n|^2`` and
+    ``|u^n|^2``.
     """
     nk = 0.0
     dk = 0.0
@@ -174,23 +182,99 @@ def _mode_update(f_re, f_im, s_re, s_im, lam_re, lam_im, fr, o_re, o_im, w_re, w
 
 
 @njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
-def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relative,
-                ua_re, ua_im, ub_re, ub_im, omega_hist):
-    """ADMM sweeps of vmdpy on the non-negative half spectrum (M bins), two iterates kept.
+def _sweep(f_re, f_im, freqs, alpha, om, tau, use_lam, write, u_re, u_im, lam_re, lam_im,
+           b_re, b_im, s_re, s_im, acc_re, acc_im, num, den, dif, nrm):
+    """One ADMM sweep of vmdpy (all K modes, then the multiplier), in place on ``u`` (and ``lam``).
 
-    ``ua_*`` holds the initial iterate (zeros), ``ub_*`` is the second buffer; each sweep reads one
-    and writes the other. Returns ``(n, u_diff, which)``: the last iterate is in ``ua`` if
-    ``which == 0``, else in ``ub``; the previous iterate is in the other pair.
-
-    vmdpy's running accumulator ``sum_uk`` equals, at the start of a sweep, the sum of the old modes
-    ``1 .. K-1``, and before mode ``k`` ``sum_{i<k} u_i^{n+1} + sum_{i>k} u_i^n``; it is rebuilt per
-    block from the old iterate (same values, to rounding) instead of being stored.
+    The sweep is blocked over frequency bins: every bin's update depends on that bin and the K centre
+    frequencies only, so the K new modes of one block are made in the block buffer ``b`` (in cache)
+    from the old ones still in ``u``, and then written over them. vmdpy's running accumulator
+    ``sum_uk`` equals, before mode ``k``, ``sum_{i<k} u_i^{n+1} + sum_{i>k} u_i^n``; it is rebuilt per
+    block from the old iterate (the same values, to rounding) instead of being stored. ``write=False``
+    makes the sweep's sums (its centre frequencies and stopping criterion) without changing ``u``.
     """
-    K, M = ua_re.shape
+    K, M = u_re.shape
+    blk = s_re.size
+    num[:] = 0.0
+    den[:] = 0.0
+    dif[:] = 0.0
+    nrm[:] = 0.0
+    for b0 in range(0, M, blk):
+        b1 = min(b0 + blk, M)
+        nb = b1 - b0
+        sr = s_re[:nb]
+        si = s_im[:nb]
+        sr[:] = 0.0
+        si[:] = 0.0
+        for k in range(1, K):
+            okr = u_re[k, b0:b1]
+            oki = u_im[k, b0:b1]
+            for i in range(nb):
+                sr[i] += okr[i]
+                si[i] += oki[i]
+        ar = acc_re[:nb]
+        ai = acc_im[:nb]
+        if use_lam:
+            ar[:] = 0.0
+            ai[:] = 0.0
+            lr = lam_re[b0:b1]
+            li = lam_im[b0:b1]
+        else:
+            lr = lam_re
+            li = lam_im
+        fr = freqs[b0:b1]
+        fre = f_re[b0:b1]
+        fim = f_im[b0:b1]
+        for k in range(K):
+            if k > 0:
+                # sum_uk = u_hat_plus[n+1, :, k-1] + sum_uk - u_hat_plus[n, :, k]
+                w1r = b_re[k - 1, :nb]
+                w1i = b_im[k - 1, :nb]
+                okr = u_re[k, b0:b1]
+                oki = u_im[k, b0:b1]
+                for i in range(nb):
+                    sr[i] = (w1r[i] + sr[i]) - okr[i]
+                    si[i] = (w1i[i] + si[i]) - oki[i]
+            nk, dk, ck, qk = _mode_update(fre, fim, sr, si, lr, li, fr,
+                                          u_re[k, b0:b1], u_im[k, b0:b1],
+                                          b_re[k, :nb], b_im[k, :nb], ar, ai,
+                                          alpha[k], om[k], use_lam)
+            num[k] += nk
+            den[k] += dk
+            dif[k] += ck
+            nrm[k] += qk
+        if write:
+            for k in range(K):
+                u_re[k, b0:b1] = b_re[k, :nb]
+                u_im[k, b0:b1] = b_im[k, :nb]
+            if use_lam:
+                # lambda_hat[n+1] = lambda_hat[n] + tau (sum_k u_hat_plus[n+1, :, k] - f_hat_plus)
+                for i in range(nb):
+                    lr[i] = lr[i] + tau * (ar[i] - fre[i])
+                    li[i] = li[i] + tau * (ai[i] - fim[i])
+
+
+@njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relative, keep_previous,
+                u_re, u_im, c_re, c_im, omega_hist):
+    """vmdpy's ADMM loop on the non-negative half spectrum (M bins), one iterate kept in ``u``.
+
+    Returns ``(n, u_diff)``: ``n`` sweeps were made (vmdpy's count) and ``u`` holds the iterate after
+    ``n`` sweeps, or with ``keep_previous`` (vmdpy returns the iterate before its last sweep) after
+    ``n - 1``. For that the sweep that is last by the cap is made without writing, and when the stopping
+    rule ends the loop earlier the iterate is remade from the last checkpoint: a copy of ``u`` (in
+    ``c``) every ``_CHECKPOINT`` sweeps, so that at most ``_CHECKPOINT - 1`` sweeps are repeated, with
+    the very same arithmetic (the sweeps are deterministic). ``c`` may be empty without ``keep_previous``.
+    """
+    K, M = u_re.shape
     T = 2.0 * M
     use_lam = tau != 0.0
     lam_re = np.zeros(M if use_lam else 1)
     lam_im = np.zeros(M if use_lam else 1)
+    cl_re = np.zeros(M if (use_lam and keep_previous) else 1)
+    cl_im = np.zeros(M if (use_lam and keep_previous) else 1)
+    b_re = np.empty((K, _BLOCK))
+    b_im = np.empty((K, _BLOCK))
     s_re = np.empty(_BLOCK)
     s_im = np.empty(_BLOCK)
     acc_re = np.empty(_BLOCK)
@@ -203,72 +287,19 @@ def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relati
     for k in range(K):
         omega_hist[0, k] = om[k]
     n = 0
+    n_ck = 0                      # the checkpoint holds the iterate after n_ck sweeps (0: zeros)
     u_diff = tol + _EPS
-    which = 0
     while u_diff > tol and n < max_iter - 1:   # vmdpy's loop condition
-        if which == 0:
-            o_re = ua_re
-            o_im = ua_im
-            w_re = ub_re
-            w_im = ub_im
-        else:
-            o_re = ub_re
-            o_im = ub_im
-            w_re = ua_re
-            w_im = ua_im
-        num[:] = 0.0
-        den[:] = 0.0
-        dif[:] = 0.0
-        nrm[:] = 0.0
-        for b0 in range(0, M, _BLOCK):
-            b1 = min(b0 + _BLOCK, M)
-            nb = b1 - b0
-            sr = s_re[:nb]
-            si = s_im[:nb]
-            sr[:] = 0.0
-            si[:] = 0.0
-            for k in range(1, K):
-                okr = o_re[k, b0:b1]
-                oki = o_im[k, b0:b1]
-                for i in range(nb):
-                    sr[i] += okr[i]
-                    si[i] += oki[i]
-            ar = acc_re[:nb]
-            ai = acc_im[:nb]
+        if keep_previous and n % _CHECKPOINT == 0 and n > 0:
+            c_re[:, :] = u_re
+            c_im[:, :] = u_im
             if use_lam:
-                ar[:] = 0.0
-                ai[:] = 0.0
-                lr = lam_re[b0:b1]
-                li = lam_im[b0:b1]
-            else:
-                lr = lam_re
-                li = lam_im
-            fr = freqs[b0:b1]
-            fre = f_re[b0:b1]
-            fim = f_im[b0:b1]
-            for k in range(K):
-                if k > 0:
-                    # sum_uk = u_hat_plus[n+1, :, k-1] + sum_uk - u_hat_plus[n, :, k]
-                    w1r = w_re[k - 1, b0:b1]
-                    w1i = w_im[k - 1, b0:b1]
-                    okr = o_re[k, b0:b1]
-                    oki = o_im[k, b0:b1]
-                    for i in range(nb):
-                        sr[i] = (w1r[i] + sr[i]) - okr[i]
-                        si[i] = (w1i[i] + si[i]) - oki[i]
-                nk, dk, ck, qk = _mode_update(fre, fim, sr, si, lr, li, fr,
-                                              o_re[k, b0:b1], o_im[k, b0:b1],
-                                              w_re[k, b0:b1], w_im[k, b0:b1], ar, ai,
-                                              alpha[k], om[k], use_lam)
-                num[k] += nk
-                den[k] += dk
-                dif[k] += ck
-                nrm[k] += qk
-            if use_lam:
-                # lambda_hat[n+1] = lambda_hat[n] + tau (sum_k u_hat_plus[n+1, :, k] - f_hat_plus)
-                for i in range(nb):
-                    lr[i] = lr[i] + tau * (ar[i] - fre[i])
-                    li[i] = li[i] + tau * (ai[i] - fim[i])
+                cl_re[:] = lam_re
+                cl_im[:] = lam_im
+            n_ck = n
+        last_by_cap = n + 1 == max_iter - 1
+        _sweep(f_re, f_im, freqs, alpha, om, tau, use_lam, not (keep_previous and last_by_cap),
+               u_re, u_im, lam_re, lam_im, b_re, b_im, s_re, s_im, acc_re, acc_im, num, den, dif, nrm)
         # omega_k = <freqs, |u_k|^2> / sum |u_k|^2 over the non-negative half (vmdpy; paper eq. for
         # the centre-frequency update: the centre of gravity of the mode's power spectrum)
         for k in range(K):
@@ -277,7 +308,6 @@ def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relati
         n += 1
         for k in range(K):
             omega_hist[n, k] = om[k]
-        which = 1 - which
         if relative:
             u_diff = 0.0
             for k in range(K):
@@ -290,7 +320,25 @@ def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relati
             u_diff = _EPS
             for k in range(K):
                 u_diff = u_diff + (1.0 / T) * dif[k]
-    return n, u_diff, which
+        if keep_previous and u_diff <= tol and not last_by_cap:
+            # stopped by the rule after writing sweep n: remake the iterate after n - 1 sweeps
+            if n_ck == 0:
+                u_re[:, :] = 0.0
+                u_im[:, :] = 0.0
+                lam_re[:] = 0.0
+                lam_im[:] = 0.0
+            else:
+                u_re[:, :] = c_re
+                u_im[:, :] = c_im
+                if use_lam:
+                    lam_re[:] = cl_re
+                    lam_im[:] = cl_im
+            for m in range(n_ck, n - 1):
+                for k in range(K):
+                    om[k] = omega_hist[m, k]
+                _sweep(f_re, f_im, freqs, alpha, om, tau, use_lam, True, u_re, u_im, lam_re, lam_im,
+                       b_re, b_im, s_re, s_im, acc_re, acc_im, num, den, dif, nrm)
+    return n, u_diff
 
 
 # --------------------------------------------------------------------------------------------
@@ -365,9 +413,10 @@ def vmd(x, fs=1.0, *, K=5, alpha=None, penalty_factor=None, tau=0.0, dc=False, i
     VMDResult
         modes (K, N_out), centre_freqs_hz, omega history, n_iter, converged, u_diff, settings.
 
-    Memory is about ``(5 K + 9) N`` doubles (two iterates of K half spectra, the modes returned, the
-    signal's half spectrum and frequency grid, the multiplier, FFT work arrays): ~110 MB for
-    N = 400,000 and K = 5 (bench/bench_analysis.py measures the peak).
+    Memory is about ``(5 K + 9) N`` doubles (the iterate of K half spectra and, for ``iterate="vmdpy"``,
+    its checkpoint copy; the modes returned, the signal's half spectrum and frequency grid, the
+    multiplier, FFT work arrays): ~110 MB for N = 400,000 and K = 5 (bench/bench_analysis.py measures
+    the peak); ``iterate="last"`` needs no checkpoint, ``2 K N`` doubles fewer.
     """
     f = _as_signal(x, "x")
     if not (np.isscalar(fs) and np.isfinite(fs) and fs > 0):
@@ -461,25 +510,25 @@ def vmd(x, fs=1.0, *, K=5, alpha=None, penalty_factor=None, tau=0.0, dc=False, i
     if dc:
         omega0[0] = 0.0
 
-    ua_re = np.zeros((K, M))
-    ua_im = np.zeros((K, M))
-    ub_re = np.zeros((K, M))
-    ub_im = np.zeros((K, M))
+    keep_previous = iterate == "vmdpy"
+    u_re = np.zeros((K, M))
+    u_im = np.zeros((K, M))
+    c_shape = (K, M) if keep_previous else (K, 0)
+    c_re = np.empty(c_shape)
+    c_im = np.empty(c_shape)
     omega_hist = np.zeros((int(max_iter), K))
-    n, u_diff, which = _vmd_kernel(f_re, f_im, freqs, Alpha, omega0, float(tau), float(tol),
-                                   int(max_iter), bool(dc), stopping == "relative",
-                                   ua_re, ua_im, ub_re, ub_im, omega_hist)
+    n, u_diff = _vmd_kernel(f_re, f_im, freqs, Alpha, omega0, float(tau), float(tol), int(max_iter),
+                            bool(dc), stopping == "relative", keep_previous, u_re, u_im, c_re, c_im,
+                            omega_hist)
+    del c_re, c_im
     n = int(n)
     converged = bool(u_diff <= tol)
-    last = (ua_re, ua_im) if which == 0 else (ub_re, ub_im)
-    prev = (ub_re, ub_im) if which == 0 else (ua_re, ua_im)
+    sel_re, sel_im = u_re, u_im
     if iterate == "vmdpy":
-        sel_re, sel_im = prev if n >= 1 else last
         omega = omega_hist[:n].copy()
         if n == 0:  # cannot happen with max_iter >= 2 and tol finite, kept for safety
             omega = omega_hist[:1].copy()
     else:
-        sel_re, sel_im = last
         omega = omega_hist[:n + 1].copy()
     del f_re, f_im
 
@@ -497,7 +546,7 @@ def vmd(x, fs=1.0, *, K=5, alpha=None, penalty_factor=None, tau=0.0, dc=False, i
         half[M] = np.conj(half[M - 1])
         u = np.fft.irfft(half, n=T)
         modes[k] = u[T // 4:3 * T // 4][:n_keep]
-    del ua_re, ua_im, ub_re, ub_im
+    del u_re, u_im
 
     settings = dict(K=K, alpha=Alpha.tolist(), penalty_convention=a_name,
                     penalty_factor=alpha_to_penalty_factor(Alpha).tolist(), tau=float(tau),

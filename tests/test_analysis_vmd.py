@@ -47,6 +47,32 @@ def test_equals_vmdpy(N, K, init, DC, tau, tol):
     assert r.converged == (r.n_iter < 499)
 
 
+@pytest.mark.parametrize("tau,tol,stopping", [(0.01, 1e-4, "relative"), (0.0, 1e-7, "absolute")])
+def test_returned_iterate_is_the_one_before_the_last_sweep_bit_for_bit(tau, tol, stopping):
+    """The kernel keeps one iterate in place; when the stopping rule ends the loop after n sweeps it
+    remakes the iterate of sweep n - 1 from a checkpoint. That must be exactly the iterate a run capped
+    at n - 1 sweeps ends with (``iterate="last"``, ``max_iter = n``), with and without the multiplier."""
+    x = _signal(1000, seed=3)
+    a = vmd(x, K=3, alpha=2000.0, tau=tau, init=1, tol=tol, stopping=stopping)
+    assert a.converged and a.n_iter > 33     # past the first checkpoint (every 32 sweeps)
+    b = vmd(x, K=3, alpha=2000.0, tau=tau, init=1, tol=1e-300, stopping=stopping, max_iter=a.n_iter,
+            iterate="last")
+    assert b.n_iter == a.n_iter - 1
+    np.testing.assert_array_equal(a.modes, b.modes)
+    np.testing.assert_array_equal(a.omega, b.omega)
+
+
+def test_equals_vmdpy_with_the_multiplier_when_it_converges_after_checkpoints():
+    """tau > 0 and the stopping rule met after several checkpoints (the multiplier is restored from one
+    too), against vmdpy itself."""
+    x = _signal(1000, seed=3)
+    u, u_hat, omega = VMD(x, 2000.0, 0.001, 3, 0, 1, 1e-4)
+    r = vmd(x, 1000.0, K=3, alpha=2000.0, tau=0.001, init=1, tol=1e-4)
+    assert r.n_iter == omega.shape[0] and 33 < r.n_iter < 499
+    assert _rel(r.modes, u) < 1e-9
+    assert np.max(np.abs(r.omega - omega)) < 1e-9
+
+
 def test_iterate_last_is_one_sweep_further():
     x = _signal(1000)
     a = vmd(x, K=3, tol=1e-9, max_iter=50)
