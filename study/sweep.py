@@ -49,6 +49,14 @@ except ModuleNotFoundError:  # Python < 3.11
 CRACK_CHANNEL = "mechanical.crack_level"   # the GearPair FMU's crack level (its table's header), %
 RETRIES = 2
 THREAD_ENV = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: glibc malloc settings of the embedded cluster's worker processes (dask.distributed's nanny sets them
+#: before it spawns a worker; None unsets). Dask sets MALLOC_TRIM_THRESHOLD_ = 65536 so that workers hand
+#: memory back to the system; setting it turns off glibc's dynamic mmap threshold (mallopt(3)), so every
+#: array above 128 KiB is a fresh mmap whose pages fault in again, and the tasks here make many such
+#: arrays (VMD spectra, TSA grids, distance rows). Without it, and with the one arena of the process (the
+#: task thread of a Dask worker would otherwise allocate from a second, mmap-backed one), the tasks run at
+#: the speed they have in a plain process pool (bench/bench_study.py; docs/sweeps.md).
+WORKER_MALLOC_ENV = {"MALLOC_TRIM_THRESHOLD_": None, "MALLOC_ARENA_MAX": 1}
 
 
 class SweepError(RuntimeError):
@@ -408,6 +416,7 @@ def _client(scheduler: str | None, workers: int | None):
     """A dask.distributed Client: of the cluster at ``scheduler``, or of an embedded LocalCluster of
     ``workers`` processes with one thread each (the processes are what uses the cores; each numerical
     library is held to one thread so that N processes use N cores)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -420,8 +429,9 @@ def _client(scheduler: str | None, workers: int | None):
     n = workers or min(2, os.cpu_count() or 1)
     # bound to 127.0.0.1; the scheduler's HTTP server (dashboard, health) on a free port, not the default 8787
     # that another user's cluster may hold
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", silence_logs=40,
-                           dashboard_address="127.0.0.1:0")
+    with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_MALLOC_ENV.items()}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               silence_logs=40, dashboard_address="127.0.0.1:0")
     return Client(cluster)
 
 
@@ -439,9 +449,19 @@ def _submit_args(root: str, t: Task) -> tuple:
 
 
 def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress) -> tuple:
+    """The plan on Dask: the simulations first, and the analyses of a run submitted as soon as its
+    simulation is done, with the run's result (a path) as a plain argument. Without a dependency the
+    analyses are queued on the scheduler and handed to whichever worker frees up first (Dask's root-task
+    queuing); as dependents of the simulation they would be placed on the worker that holds it, up front,
+    and left to work stealing to even out (measured: up to one worker's tenth more busy time, all of it
+    on the sweep's wall time). Analyses before the shorter methods and window tasks (``priority``), so the
+    short ones fill the end."""
     from distributed import as_completed
     from tqdm.auto import tqdm
 
+    by_point = {}
+    for j, t in enumerate(tasks):
+        by_point.setdefault(t.point.index, []).append(j)
     client = _client(scheduler, workers)
     try:
         # task keys: the artefact's key and the cache folder (two sweeps on one cluster with different caches
@@ -449,28 +469,42 @@ def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress
         def key(kind, inputs):
             return f"{kind}-{content_key({'cache': root, 'inputs': inputs})[:16]}"
 
-        sims = [client.submit(simulate_task, root, p.name, p.text, p.base_dir, p.run_inputs,
-                              key=key("simulate", p.run_inputs), retries=RETRIES, pure=False) for p in points]
-        futs = []
-        for t in tasks:
-            fn, (root_, stem, *rest) = _submit_args(root, t)
-            futs.append(client.submit(fn, root_, stem, sims[t.point.index], *rest, key=key(t.kind, t.inputs),
-                                      retries=RETRIES, pure=False))
-        label = {f.key: n for f, n in zip(sims + futs, [p.name for p in points] + [_stem(t) for t in tasks])}
-        errors = []
-        with tqdm(total=len(sims) + len(futs), desc="sweep", disable=not progress, unit="task") as bar:
-            for fut in as_completed(sims + futs):
-                if fut.status == "error":
-                    errors.append(f"{label[fut.key]}: {fut.exception()}")
+        sims = {client.submit(simulate_task, root, p.name, p.text, p.base_dir, p.run_inputs,
+                              key=key("simulate", p.run_inputs), retries=RETRIES, pure=False, priority=2): p.index
+                for p in points}
+        futs = {}
+        run_results, task_results, errors = [None] * len(points), [None] * len(tasks), []
+        with tqdm(total=len(points) + len(tasks), desc="sweep", disable=not progress, unit="task") as bar:
+            pending = as_completed(list(sims))
+            for fut in pending:
                 bar.update(1)
-        done = [f for f in sims + futs if f.status == "finished"]
-        results = dict(zip((f.key for f in done), client.gather(done)))
+                if fut in sims:
+                    i = sims[fut]
+                    if fut.status == "error":
+                        errors.append(f"{points[i].name}: {fut.exception()}")
+                        for j in by_point.get(i, []):
+                            errors.append(f"{_stem(tasks[j])}: not run, its simulation failed")
+                            bar.update(1)
+                        continue
+                    run_results[i] = res = fut.result()
+                    for j in by_point.get(i, []):
+                        fn, (root_, stem, *rest) = _submit_args(root, tasks[j])
+                        f = client.submit(fn, root_, stem, res, *rest, key=key(tasks[j].kind, tasks[j].inputs),
+                                          retries=RETRIES, pure=False, priority=int(tasks[j].kind == "features"))
+                        futs[f] = j
+                        pending.add(f)
+                    continue
+                j = futs[fut]
+                if fut.status == "error":
+                    errors.append(f"{_stem(tasks[j])}: {fut.exception()}")
+                else:
+                    task_results[j] = fut.result()
     finally:
         cluster = getattr(client, "cluster", None)
         client.close()
         if cluster is not None:
             cluster.close()
-    return [results.get(f.key) for f in sims], [results.get(f.key) for f in futs], errors
+    return run_results, task_results, errors
 
 
 def _run_pool(root: str, points: list, tasks: list, workers, progress) -> tuple:

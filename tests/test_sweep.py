@@ -299,3 +299,19 @@ def test_run_keys_that_look_like_numbers_stay_text(tmp_path):
     table = collect_features([SimpleNamespace(kind="methods")] * 2, [{"path": str(p)} for p in paths], "methods")
     assert list(table["run_key"]) == ["089737498623e804", "bb3312fe1998d106"]
     table.to_parquet(tmp_path / "m.parquet")
+
+
+def test_embedded_cluster_workers_allocate_as_a_plain_process_does():
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's dynamic mmap
+    threshold: every large array is then a fresh mmap and the chain's tasks ran 15-30 % slower than in a
+    process pool (bench/bench_study.py). The embedded cluster's workers must have it unset and one arena."""
+    from cemg.study.sweep import _client
+
+    client = _client(None, 1)
+    try:
+        env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX")})
+    finally:
+        client.close()
+        client.cluster.close()
+    (worker_env,) = env.values()
+    assert worker_env == {"MALLOC_TRIM_THRESHOLD_": None, "MALLOC_ARENA_MAX": "1"}
