@@ -181,20 +181,84 @@ def _mode_update(f_re, f_im, s_re, s_im, lam_re, lam_im, fr, o_re, o_im, w_re, w
     return nk, dk, ck, qk
 
 
+@njit(cache=True, fastmath=_FASTMATH, error_model="numpy", inline="always")
+def _next_mode_update(f_re, f_im, s_re, s_im, p_re, p_im, lam_re, lam_im, fr, o_re, o_im, w_re, w_im,
+                      acc_re, acc_im, a, wk, use_lam):
+    """:func:`_mode_update` for a mode ``k > 0``, with vmdpy's running accumulator advanced in the same
+    pass: ``sum_uk = u_hat_plus[n+1, :, k-1] + sum_uk - u_hat_plus[n, :, k]`` (``p``: the new mode
+    ``k - 1``, ``o``: the old mode ``k``)."""
+    nk = 0.0
+    dk = 0.0
+    ck = 0.0
+    qk = 0.0
+    n = f_re.size
+    if use_lam:
+        for j in range(n):
+            qr = o_re[j]
+            qi = o_im[j]
+            sr = (p_re[j] + s_re[j]) - qr
+            si = (p_im[j] + s_im[j]) - qi
+            s_re[j] = sr
+            s_im[j] = si
+            x = fr[j] - wk
+            inv = 1.0 / (1.0 + a * (x * x))
+            nr = (f_re[j] - sr - lam_re[j] * 0.5) * inv
+            ni = (f_im[j] - si - lam_im[j] * 0.5) * inv
+            p = nr * nr + ni * ni
+            nk += fr[j] * p
+            dk += p
+            er = nr - qr
+            ei = ni - qi
+            ck += er * er + ei * ei
+            qk += qr * qr + qi * qi
+            w_re[j] = nr
+            w_im[j] = ni
+            acc_re[j] += nr
+            acc_im[j] += ni
+    else:
+        for j in range(n):
+            qr = o_re[j]
+            qi = o_im[j]
+            sr = (p_re[j] + s_re[j]) - qr
+            si = (p_im[j] + s_im[j]) - qi
+            s_re[j] = sr
+            s_im[j] = si
+            x = fr[j] - wk
+            inv = 1.0 / (1.0 + a * (x * x))
+            nr = (f_re[j] - sr) * inv
+            ni = (f_im[j] - si) * inv
+            p = nr * nr + ni * ni
+            nk += fr[j] * p
+            dk += p
+            er = nr - qr
+            ei = ni - qi
+            ck += er * er + ei * ei
+            qk += qr * qr + qi * qi
+            w_re[j] = nr
+            w_im[j] = ni
+    return nk, dk, ck, qk
+
+
 @njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
 def _sweep(f_re, f_im, freqs, alpha, om, tau, use_lam, write, u_re, u_im, lam_re, lam_im,
            b_re, b_im, s_re, s_im, acc_re, acc_im, num, den, dif, nrm):
     """One ADMM sweep of vmdpy (all K modes, then the multiplier), in place on ``u`` (and ``lam``).
 
     The sweep is blocked over frequency bins: every bin's update depends on that bin and the K centre
-    frequencies only, so the K new modes of one block are made in the block buffer ``b`` (in cache)
-    from the old ones still in ``u``, and then written over them. vmdpy's running accumulator
-    ``sum_uk`` equals, before mode ``k``, ``sum_{i<k} u_i^{n+1} + sum_{i>k} u_i^n``; it is rebuilt per
-    block from the old iterate (the same values, to rounding) instead of being stored. ``write=False``
-    makes the sweep's sums (its centre frequencies and stopping criterion) without changing ``u``.
+    frequencies only, so one block of bins goes through all K modes while it is in cache. Each new mode
+    is made in one of two block buffers (``b``, rows 0 and 1 in turn: the new mode ``k - 1`` is read by
+    the accumulator of mode ``k``) and then written over the old one, which nothing reads after its own
+    update. vmdpy's running accumulator ``sum_uk`` (before mode ``k``: ``sum_{i<k} u_i^{n+1} +
+    sum_{i>k} u_i^n``) is rebuilt per block from the old iterate instead of being stored.
+    ``write=False`` makes the sweep's sums (its centre frequencies and stopping criterion) without
+    changing ``u`` or ``lam``.
     """
     K, M = u_re.shape
     blk = s_re.size
+    c0r = b_re[0]
+    c0i = b_im[0]
+    c1r = b_re[1]
+    c1i = b_im[1]
     num[:] = 0.0
     den[:] = 0.0
     dif[:] = 0.0
@@ -226,32 +290,33 @@ def _sweep(f_re, f_im, freqs, alpha, om, tau, use_lam, write, u_re, u_im, lam_re
         fre = f_re[b0:b1]
         fim = f_im[b0:b1]
         for k in range(K):
-            if k > 0:
-                # sum_uk = u_hat_plus[n+1, :, k-1] + sum_uk - u_hat_plus[n, :, k]
-                w1r = b_re[k - 1, :nb]
-                w1i = b_im[k - 1, :nb]
-                okr = u_re[k, b0:b1]
-                oki = u_im[k, b0:b1]
-                for i in range(nb):
-                    sr[i] = (w1r[i] + sr[i]) - okr[i]
-                    si[i] = (w1i[i] + si[i]) - oki[i]
-            nk, dk, ck, qk = _mode_update(fre, fim, sr, si, lr, li, fr,
-                                          u_re[k, b0:b1], u_im[k, b0:b1],
-                                          b_re[k, :nb], b_im[k, :nb], ar, ai,
-                                          alpha[k], om[k], use_lam)
+            if k % 2 == 0:
+                cr = c0r[:nb]
+                ci = c0i[:nb]
+                pr = c1r[:nb]
+                pi = c1i[:nb]
+            else:
+                cr = c1r[:nb]
+                ci = c1i[:nb]
+                pr = c0r[:nb]
+                pi = c0i[:nb]
+            if k == 0:
+                nk, dk, ck, qk = _mode_update(fre, fim, sr, si, lr, li, fr, u_re[k, b0:b1], u_im[k, b0:b1],
+                                              cr, ci, ar, ai, alpha[k], om[k], use_lam)
+            else:
+                nk, dk, ck, qk = _next_mode_update(fre, fim, sr, si, pr, pi, lr, li, fr, u_re[k, b0:b1],
+                                                   u_im[k, b0:b1], cr, ci, ar, ai, alpha[k], om[k], use_lam)
             num[k] += nk
             den[k] += dk
             dif[k] += ck
             nrm[k] += qk
-        if write:
-            for k in range(K):
-                u_re[k, b0:b1] = b_re[k, :nb]
-                u_im[k, b0:b1] = b_im[k, :nb]
-            if use_lam:
-                # lambda_hat[n+1] = lambda_hat[n] + tau (sum_k u_hat_plus[n+1, :, k] - f_hat_plus)
-                for i in range(nb):
-                    lr[i] = lr[i] + tau * (ar[i] - fre[i])
-                    li[i] = li[i] + tau * (ai[i] - fim[i])
+            if write:
+                u_re[k, b0:b1] = cr
+                u_im[k, b0:b1] = ci
+        if write and use_lam:
+            for i in range(nb):
+                lr[i] = lr[i] + tau * (ar[i] - fre[i])
+                li[i] = li[i] + tau * (ai[i] - fim[i])
 
 
 @njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
@@ -273,8 +338,8 @@ def _vmd_kernel(f_re, f_im, freqs, alpha, omega0, tau, tol, max_iter, dc, relati
     lam_im = np.zeros(M if use_lam else 1)
     cl_re = np.zeros(M if (use_lam and keep_previous) else 1)
     cl_im = np.zeros(M if (use_lam and keep_previous) else 1)
-    b_re = np.empty((K, _BLOCK))
-    b_im = np.empty((K, _BLOCK))
+    b_re = np.empty((2, _BLOCK))
+    b_im = np.empty((2, _BLOCK))
     s_re = np.empty(_BLOCK)
     s_im = np.empty(_BLOCK)
     acc_re = np.empty(_BLOCK)
