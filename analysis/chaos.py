@@ -193,29 +193,78 @@ def _dist(orbit, i, j):
 
 
 @njit(cache=True)
+def _min_in(s, j0, j1):
+    """Smallest of s[j0:j1] (inf if empty), with four independent running minima: a single running
+    minimum is a chain of dependent compares that numba does not vectorise (min only picks a value, so
+    the order does not change the result)."""
+    b0 = np.inf
+    b1 = np.inf
+    b2 = np.inf
+    b3 = np.inf
+    j = j0
+    while j + 4 <= j1:
+        v0 = s[j]
+        v1 = s[j + 1]
+        v2 = s[j + 2]
+        v3 = s[j + 3]
+        b0 = v0 if v0 < b0 else b0
+        b1 = v1 if v1 < b1 else b1
+        b2 = v2 if v2 < b2 else b2
+        b3 = v3 if v3 < b3 else b3
+        j += 4
+    while j < j1:
+        v0 = s[j]
+        b0 = v0 if v0 < b0 else b0
+        j += 1
+    return min(min(b0, b1), min(b2, b3))
+
+
+@njit(cache=True)
+def _squared_dists(cols, i, j0, j1, s):
+    """s[j - j0] = (d_0^2 + d_1^2) + ... for j0 <= j < j1, the sum in nolds' order (its ``0 + d_0^2`` is
+    ``d_0^2`` exactly); ``cols`` is the orbit transposed, one contiguous row per coordinate."""
+    n = j1 - j0
+    col = cols[0]
+    xi = col[i]
+    for j in range(n):
+        d = col[j0 + j] - xi
+        s[j] = d * d
+    for c in range(1, cols.shape[0]):
+        col = cols[c]
+        xi = col[i]
+        for j in range(n):
+            d = col[j0 + j] - xi
+            s[j] += d * d
+
+
+@njit(cache=True)
+def _first_nearest(s, j0, j1, lim, best, bj):
+    for j in range(j0, j1):
+        if s[j] <= lim:
+            r = math.sqrt(s[j])
+            if r < best:
+                best = r
+                bj = j
+    return best, bj
+
+
+@njit(cache=True)
 def _nearest_neighbours(orbit, ntraj, min_tsep):
-    """For i < ntraj, the first j < ntraj with |i - j| > min_tsep at minimal distance (nolds' argmin)."""
+    """For i < ntraj, the first j < ntraj with |i - j| > min_tsep at minimal distance (nolds' argmin).
+
+    Per i: the squared distances to every j (vectorised), their minimum outside the window, and among the
+    j within rounding of it the first of smallest distance ``sqrt(s)`` (two different squares can round
+    to the same distance; nolds compares distances)."""
     nb = np.empty(ntraj, dtype=np.int64)
-    D = orbit.shape[1]
+    cols = np.ascontiguousarray(orbit[:ntraj].T)
+    s = np.empty(ntraj)
     for i in range(ntraj):
-        best = np.inf
-        best2 = np.inf
-        bj = -1
-        for j in range(ntraj):
-            if j >= i - min_tsep and j <= i + min_tsep:
-                continue
-            s = 0.0
-            for c in range(D):
-                d = orbit[j, c] - orbit[i, c]
-                s += d * d
-            # compare squared distances first; take the square root only near the current best,
-            # where two different squares can round to the same distance (nolds compares distances)
-            if s <= best2 * (1.0 + 1e-12) or bj < 0:
-                r = math.sqrt(s)
-                if r < best:
-                    best = r
-                    best2 = s
-                    bj = j
+        _squared_dists(cols, i, 0, ntraj, s)
+        lo = max(0, i - min_tsep)
+        hi = min(ntraj, i + min_tsep + 1)
+        lim = min(_min_in(s, 0, lo), _min_in(s, hi, ntraj)) * (1.0 + 1e-12)
+        best, bj = _first_nearest(s, 0, lo, lim, np.inf, -1)
+        best, bj = _first_nearest(s, hi, ntraj, lim, best, bj)
         nb[i] = bj
     return nb
 
@@ -232,31 +281,56 @@ def _divergence_dists(orbit, nb, trajectory_len):
 
 @njit(cache=True)
 def _pair_counts(orbit, rvals):
-    """Number of pairs i < j with distance <= r for every r in the ascending array rvals."""
-    m, D = orbit.shape
+    """Number of pairs i < j with distance <= r for every r in the ascending array rvals.
+
+    Per i: the squared distances to every j > i (vectorised); each within the largest radius is put in
+    the bin of the first radius >= its distance ``sqrt(s)``. A table over ``s`` in equal cells gives that
+    bin directly wherever no radius lies within rounding of the cell; elsewhere a binary search over the
+    exact distance decides, so the counts are those of comparing every distance with every radius."""
+    m = orbit.shape[0]
     nr = rvals.size
     hist = np.zeros(nr + 1, dtype=np.int64)
     rmax = rvals[nr - 1]
-    rmax2 = rmax * rmax * (1.0 + 1e-12)  # safe reject: sqrt(s) > rmax for every s above this
-    for i in range(m):
-        for j in range(i + 1, m):
-            s = 0.0
-            for c in range(D):
-                d = orbit[j, c] - orbit[i, c]
-                s += d * d
-            if s > rmax2:
+    rmax2 = rmax * rmax * (1.0 + 1e-12)
+    # a table over the squared distance 0 .. rmax2 in ncell equal cells: the radius index of every
+    # distance in a cell, or -1 where a radius falls in (or next to) the cell and the exact search decides
+    ncell = 8192
+    h = rmax2 / ncell
+    inv_h = 1.0 / h
+    tab = np.empty(ncell, dtype=np.int64)
+    k_lo = 0
+    for c in range(ncell):   # (the radius index only grows with the cell: k_lo carries over)
+        r_lo = math.sqrt(c * h * (1.0 - 1e-9))
+        r_hi = math.sqrt((c + 1) * h * (1.0 + 1e-9))
+        while k_lo < nr and rvals[k_lo] < r_lo:
+            k_lo += 1
+        k_hi = k_lo
+        while k_hi < nr and rvals[k_hi] < r_hi:
+            k_hi += 1
+        tab[c] = k_lo if k_lo == k_hi else -1
+    cols = np.ascontiguousarray(orbit.T)
+    s = np.empty(m)
+    for i in range(m - 1):
+        n = m - 1 - i
+        _squared_dists(cols, i, i + 1, m, s)
+        for j in range(n):
+            sj = s[j]
+            if sj > rmax2:
                 continue
-            r = math.sqrt(s)
-            # first radius index with rvals[k] >= r (binary search)
-            lo = 0
-            hi = nr
-            while lo < hi:
-                mid = (lo + hi) >> 1
-                if rvals[mid] >= r:
-                    hi = mid
-                else:
-                    lo = mid + 1
-            hist[lo] += 1
+            c = int(sj * inv_h)
+            k = tab[c] if c < ncell else -1
+            if k < 0:
+                r = math.sqrt(sj)
+                lo = 0
+                hi = nr
+                while lo < hi:
+                    mid = (lo + hi) >> 1
+                    if rvals[mid] >= r:
+                        hi = mid
+                    else:
+                        lo = mid + 1
+                k = lo
+            hist[k] += 1
     counts = np.empty(nr, dtype=np.int64)
     acc = 0
     for k in range(nr):

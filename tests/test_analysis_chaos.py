@@ -89,6 +89,28 @@ def test_correlation_dimension_equals_nolds(small_signals, name, kw):
         rel=1e-12)
 
 
+def test_compiled_kernels_equal_brute_force_on_ties():
+    """The compiled searches (vectorised squared distances; nearest neighbour by the minimum and a scan;
+    pair counts through a table of squared-distance cells) against the full distance matrix in nolds'
+    arithmetic, on a coarsely quantised signal (many exactly equal distances) with radii placed exactly
+    on pair distances, where a table cell or a rounding slip would miscount."""
+    from cemg.analysis.chaos import _nearest_neighbours, _pair_counts
+
+    x = np.round(np.sin(2 * np.pi * np.arange(900) / 61.0) * 12) / 12 + 0.001 * (np.arange(900) % 7)
+    orbit = delay_embedding(x, 3, 1)
+    diff = orbit[None, :, :] - orbit[:, None, :]
+    dist = np.sqrt((diff[..., 0] ** 2 + diff[..., 1] ** 2) + diff[..., 2] ** 2)   # nolds' order of the sum
+    ntraj, tsep = orbit.shape[0] - 10, 7
+    d = dist[:ntraj, :ntraj].copy()
+    i, j = np.indices(d.shape)
+    d[np.abs(i - j) <= tsep] = np.inf
+    np.testing.assert_array_equal(_nearest_neighbours(orbit, ntraj, tsep), np.argmin(d, axis=1))
+    upper = dist[np.triu_indices(orbit.shape[0], 1)]
+    rvals = np.unique(np.concatenate([np.sort(np.unique(upper))[1:400:9], np.geomspace(0.01, 2.0, 40)]))
+    expected = np.array([np.count_nonzero(upper <= r) for r in rvals])
+    np.testing.assert_array_equal(_pair_counts(orbit, rvals), expected)
+
+
 def test_correlation_sum_counts_nolds_self_pairs(small_signals):
     x = small_signals["henon"]
     _, a = correlation_dimension(x, return_details=True)
