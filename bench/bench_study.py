@@ -9,6 +9,9 @@ sweep engine, side by side in one run:
 
     python bench/bench_study.py [--skip-full] [--duration S] [--scaling-duration 1.0]
 
+A short untimed sweep first fills the compiled kernels' caches (numba compiles a kernel once after its
+source changed), so that the first timed side does not pay for it.
+
 Targets (issue 13): the reference study from nothing cached at most 120 s on the 2-core machine; Dask's
 overhead over the process pool at most 5 %; 2 workers at least 1.8x the throughput of 1. On a shared machine
 read the ratios (both sides run in the same minutes) rather than the absolute times.
@@ -53,6 +56,11 @@ def main():
     os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
     print(f"cores: {os.cpu_count()}, load average: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     spec = load_spec("reference")
+    # the compiled kernels (numba, cache=True) are compiled once after a change of their source and then
+    # loaded from their cache; a short sweep first, untimed, so that neither side pays the compilation
+    t = time.perf_counter()
+    timed(replace(spec, simulation={**spec.simulation, "duration_s": 0.5}), "pool", 2, "(warm-up, 0.5 s logged)")
+    print(f"  warm-up of the compiled kernels' caches: {time.perf_counter() - t:.1f} s, not counted")
     if not a.skip_full:
         full = spec if a.duration is None else replace(spec, simulation={**spec.simulation, "duration_s": a.duration})
         print(f"reference study ({full.simulation.get('duration_s', 4.0):g} s logged) from nothing cached "
