@@ -57,6 +57,18 @@ THREAD_ENV = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "M
 #: task thread of a Dask worker would otherwise allocate from a second, mmap-backed one), the tasks run at
 #: the speed they have in a plain process pool (bench/bench_study.py; docs/sweeps.md).
 WORKER_MALLOC_ENV = {"MALLOC_TRIM_THRESHOLD_": None, "MALLOC_ARENA_MAX": 1}
+#: Dask settings of the embedded cluster: its malloc settings, and its periodic housekeeping slowed down
+#: (the statistical profiler every 10 ms, the event-loop tick every 20 ms, the system monitor every
+#: 0.5 s, the nanny's memory check every 0.1 s). Idle, a 2-worker LocalCluster used 6.6 % of one core with
+#: Dask's defaults and 1.4 % with these; on a machine whose every core runs a worker, that is taken from
+#: the tasks. They only feed the dashboard and Dask's own diagnostics.
+EMBEDDED_DASK_CONFIG = {
+    **{f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_MALLOC_ENV.items()},
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 class SweepError(RuntimeError):
@@ -429,7 +441,7 @@ def _client(scheduler: str | None, workers: int | None):
     n = workers or min(2, os.cpu_count() or 1)
     # bound to 127.0.0.1; the scheduler's HTTP server (dashboard, health) on a free port, not the default 8787
     # that another user's cluster may hold
-    with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_MALLOC_ENV.items()}):
+    with dask.config.set(EMBEDDED_DASK_CONFIG):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                silence_logs=40, dashboard_address="127.0.0.1:0")
     return Client(cluster)
