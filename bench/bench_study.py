@@ -7,7 +7,7 @@ sweep engine, side by side in one run:
 2. Dask with 1 worker against 2 workers on the same (shorter, ``--scaling-duration``) spec: throughput in
    analyses per second and its ratio.
 
-    python bench/bench_study.py [--skip-full] [--duration S] [--scaling-duration 1.0]
+    python bench/bench_study.py [--skip-full] [--duration S] [--repeats 2] [--scaling-duration 1.0]
 
 A short untimed sweep first fills the compiled kernels' caches (numba compiles a kernel once after its
 source changed), so that the first timed side does not pay for it.
@@ -51,6 +51,7 @@ def main():
     p.add_argument("--duration", type=float, default=None,
                    help="logged s of the Dask-vs-pool comparison (default: the spec's 4 s, the reference study)")
     p.add_argument("--scaling-duration", type=float, default=1.0, help="logged s of the 1-vs-2-worker spec")
+    p.add_argument("--repeats", type=int, default=2, help="runs of each side of the Dask-vs-pool comparison")
     a = p.parse_args()
     # the LE estimator warns per mode that it raised min_tsep; the workers inherit this and stay quiet
     os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
@@ -64,10 +65,16 @@ def main():
     if not a.skip_full:
         full = spec if a.duration is None else replace(spec, simulation={**spec.simulation, "duration_s": a.duration})
         print(f"reference study ({full.simulation.get('duration_s', 4.0):g} s logged) from nothing cached "
-              "(the sweep's tasks; the report is not included):")
-        t_dask, _ = timed(full, "dask", 2, "Dask LocalCluster, 2 workers")
-        t_pool, _ = timed(full, "pool", 2, "process pool, 2 processes")
+              f"(the sweep's tasks; the report is not included), {a.repeats} runs each, in the order "
+              "Dask, pool, pool, Dask, ... so that a drift of the machine falls on both:")
+        runs = {"dask": [], "pool": []}
+        for r in range(a.repeats):
+            for backend in (("dask", "pool") if r % 2 == 0 else ("pool", "dask")):
+                label = "Dask LocalCluster, 2 workers" if backend == "dask" else "process pool, 2 processes"
+                runs[backend].append(timed(full, backend, 2, label)[0])
+        t_dask, t_pool = (sum(runs[b]) / len(runs[b]) for b in ("dask", "pool"))
         over = 100 * (t_dask / t_pool - 1)
+        print(f"  mean: Dask {t_dask:.1f} s, pool {t_pool:.1f} s")
         print(f"  Dask overhead over the pool: {over:+.1f} %  (target <= 5 %) -> {'PASS' if over <= 5 else 'FAIL'}")
         if a.duration is None:
             print(f"  reference study on Dask: {t_dask:.1f} s  (target <= 120 s) -> {'PASS' if t_dask <= 120 else 'FAIL'}")
