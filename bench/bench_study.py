@@ -86,11 +86,17 @@ def main():
             print(f"  reference study on Dask (fastest run): {t_dask:.1f} s  (mean {mean['dask']:.1f} s; "
                   f"target <= 120 s) -> {'PASS' if t_dask <= 120 else 'FAIL'}")
     small = replace(spec, simulation={**spec.simulation, "duration_s": a.scaling_duration})
-    print(f"same spec with {a.scaling_duration:g} s logged, 1 against 2 Dask workers:")
-    t1, c1 = timed(small, "dask", 1, "Dask LocalCluster, 1 worker")
-    t2, c2 = timed(small, "dask", 2, "Dask LocalCluster, 2 workers")
-    ratio = (c2["features"]["computed"] / t2) / (c1["features"]["computed"] / t1)
-    print(f"  throughput 2 workers / 1 worker: {ratio:.2f}x  (target >= 1.8x) -> {'PASS' if ratio >= 1.8 else 'FAIL'}")
+    print(f"same spec with {a.scaling_duration:g} s logged, 1 against 2 Dask workers, {a.repeats} runs each "
+          "(order 1, 2, 2, 1, ...):")
+    rate = {1: [], 2: []}
+    for r in range(a.repeats):
+        for n in ((1, 2) if r % 2 == 0 else (2, 1)):
+            wall, counts = timed(small, "dask", n, f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}")
+            rate[n].append(counts["features"]["computed"] / wall)
+    ratio = max(rate[2]) / max(rate[1])
+    mean_ratio = (sum(rate[2]) / len(rate[2])) / (sum(rate[1]) / len(rate[1]))
+    print(f"  throughput 2 workers / 1 worker (fastest runs): {ratio:.2f}x  (mean: {mean_ratio:.2f}x; "
+          f"target >= 1.8x) -> {'PASS' if ratio >= 1.8 else 'FAIL'}")
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
