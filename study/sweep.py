@@ -59,9 +59,9 @@ THREAD_ENV = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "M
 WORKER_MALLOC_ENV = {"MALLOC_TRIM_THRESHOLD_": None, "MALLOC_ARENA_MAX": 1}
 #: Dask settings of the embedded cluster: its malloc settings, and its periodic housekeeping slowed down
 #: (the statistical profiler every 10 ms, the event-loop tick every 20 ms, the system monitor every
-#: 0.5 s, the nanny's memory check every 0.1 s). Idle, a 2-worker LocalCluster used 6.6 % of one core with
-#: Dask's defaults and 1.4 % with these; on a machine whose every core runs a worker, that is taken from
-#: the tasks. They only feed the dashboard and Dask's own diagnostics.
+#: 0.5 s, the nanny's memory check every 0.1 s): an idle cluster's CPU time, on a machine whose every core
+#: runs a worker, is taken from the tasks (bench/bench_dask_idle.py prints it with Dask's defaults and with
+#: these). They only feed the dashboard and Dask's own diagnostics.
 EMBEDDED_DASK_CONFIG = {
     **{f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_MALLOC_ENV.items()},
     "distributed.worker.profile.enabled": False,
@@ -460,20 +460,31 @@ def _submit_args(root: str, t: Task) -> tuple:
     return windows_task, (root, _stem(t), t.inputs)
 
 
+def _tasks_by_point(tasks: list) -> dict:
+    """Point index -> the indices of its tasks in the plan (submitted when that point's run is done)."""
+    by_point = {}
+    for j, t in enumerate(tasks):
+        by_point.setdefault(t.point.index, []).append(j)
+    return by_point
+
+
+def _not_run(tasks: list, js: list) -> list:
+    """The error lines of the tasks left out because their simulation failed."""
+    return [f"{_stem(tasks[j])}: not run, its simulation failed" for j in js]
+
+
 def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress) -> tuple:
     """The plan on Dask: the simulations first, and the analyses of a run submitted as soon as its
     simulation is done, with the run's result (a path) as a plain argument. Without a dependency the
     analyses are queued on the scheduler and handed to whichever worker frees up first (Dask's root-task
     queuing); as dependents of the simulation they would be placed on the worker that holds it, up front,
-    and left to work stealing to even out (measured: up to one worker's tenth more busy time, all of it
-    on the sweep's wall time). Analyses before the shorter methods and window tasks (``priority``), so the
+    and left to work stealing to even out, so that one worker could still be busy while the other idled at
+    the end. Analyses before the shorter methods and window tasks (``priority``), so the
     short ones fill the end."""
     from distributed import as_completed
     from tqdm.auto import tqdm
 
-    by_point = {}
-    for j, t in enumerate(tasks):
-        by_point.setdefault(t.point.index, []).append(j)
+    by_point = _tasks_by_point(tasks)
     client = _client(scheduler, workers)
     try:
         # task keys: the artefact's key and the cache folder (two sweeps on one cluster with different caches
@@ -493,10 +504,8 @@ def _run_dask(root: str, points: list, tasks: list, scheduler, workers, progress
                 if fut in sims:
                     i = sims[fut]
                     if fut.status == "error":
-                        errors.append(f"{points[i].name}: {fut.exception()}")
-                        for j in by_point.get(i, []):
-                            errors.append(f"{_stem(tasks[j])}: not run, its simulation failed")
-                            bar.update(1)
+                        errors += [f"{points[i].name}: {fut.exception()}", *_not_run(tasks, by_point.get(i, []))]
+                        bar.update(len(by_point.get(i, [])))
                         continue
                     run_results[i] = res = fut.result()
                     for j in by_point.get(i, []):
@@ -528,9 +537,7 @@ def _run_pool(root: str, points: list, tasks: list, workers, progress) -> tuple:
 
     for var in THREAD_ENV:
         os.environ.setdefault(var, "1")
-    by_point = {}
-    for i, t in enumerate(tasks):
-        by_point.setdefault(t.point.index, []).append(i)
+    by_point = _tasks_by_point(tasks)
     run_results, task_results, errors = [None] * len(points), [None] * len(tasks), []
     with ProcessPoolExecutor(max_workers=workers or min(2, os.cpu_count() or 1)) as pool, \
             tqdm(total=len(points) + len(tasks), desc="sweep", disable=not progress, unit="task") as bar:
@@ -545,6 +552,9 @@ def _run_pool(root: str, points: list, tasks: list, workers, progress) -> tuple:
                     res = fut.result()
                 except Exception as exc:
                     errors.append(f"{points[i].name if kind == 'run' else _stem(tasks[i])}: {exc}")
+                    if kind == "run":
+                        errors += _not_run(tasks, by_point.get(i, []))
+                        bar.update(len(by_point.get(i, [])))
                     continue
                 if kind == "task":
                     task_results[i] = res
