@@ -9,6 +9,8 @@ sweep engine, side by side in one run:
 
     python bench/bench_study.py [--skip-full] [--duration S] [--repeats 2] [--scaling-duration 1.0]
 
+Each comparison runs its sides ``--repeats`` times in alternating order (A B B A ...); the verdicts are
+on the fastest run of each side (on a shared machine other processes only add time), the means beside.
 A short untimed sweep first fills the compiled kernels' caches (numba compiles a kernel once after its
 source changed), so that the first timed side does not pay for it.
 
@@ -45,13 +47,23 @@ def timed(spec, backend: str, workers: int, label: str) -> tuple[float, dict]:
     return wall, res.counts
 
 
+def alternated(sides: tuple, repeats: int, run) -> dict:
+    """``run(side)`` for every side, ``repeats`` times, the order reversed every other time (A B B A ...) so
+    that a drift of the machine falls on both; returns side -> the list of its results."""
+    out = {side: [] for side in sides}
+    for r in range(repeats):
+        for side in (sides if r % 2 == 0 else sides[::-1]):
+            out[side].append(run(side))
+    return out
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker comparison")
     p.add_argument("--duration", type=float, default=None,
                    help="logged s of the Dask-vs-pool comparison (default: the spec's 4 s, the reference study)")
     p.add_argument("--scaling-duration", type=float, default=1.0, help="logged s of the 1-vs-2-worker spec")
-    p.add_argument("--repeats", type=int, default=2, help="runs of each side of the Dask-vs-pool comparison")
+    p.add_argument("--repeats", type=int, default=2, help="runs of each side of each comparison")
     a = p.parse_args()
     # the LE estimator warns per mode that it raised min_tsep; the workers inherit this and stay quiet
     os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
@@ -67,11 +79,8 @@ def main():
         print(f"reference study ({full.simulation.get('duration_s', 4.0):g} s logged) from nothing cached "
               f"(the sweep's tasks; the report is not included), {a.repeats} runs each, in the order "
               "Dask, pool, pool, Dask, ... so that a drift of the machine falls on both:")
-        runs = {"dask": [], "pool": []}
-        for r in range(a.repeats):
-            for backend in (("dask", "pool") if r % 2 == 0 else ("pool", "dask")):
-                label = "Dask LocalCluster, 2 workers" if backend == "dask" else "process pool, 2 processes"
-                runs[backend].append(timed(full, backend, 2, label)[0])
+        label = {"dask": "Dask LocalCluster, 2 workers", "pool": "process pool, 2 processes"}
+        runs = alternated(("dask", "pool"), a.repeats, lambda b: timed(full, b, 2, label[b])[0])
         mean = {b: sum(v) / len(v) for b, v in runs.items()}
         best = {b: min(v) for b, v in runs.items()}
         print(f"  mean: Dask {mean['dask']:.1f} s, pool {mean['pool']:.1f} s;  "
@@ -88,11 +97,11 @@ def main():
     small = replace(spec, simulation={**spec.simulation, "duration_s": a.scaling_duration})
     print(f"same spec with {a.scaling_duration:g} s logged, 1 against 2 Dask workers, {a.repeats} runs each "
           "(order 1, 2, 2, 1, ...):")
-    rate = {1: [], 2: []}
-    for r in range(a.repeats):
-        for n in ((1, 2) if r % 2 == 0 else (2, 1)):
-            wall, counts = timed(small, "dask", n, f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}")
-            rate[n].append(counts["features"]["computed"] / wall)
+    def rate(n):
+        wall, counts = timed(small, "dask", n, f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}")
+        return counts["features"]["computed"] / wall
+
+    rate = alternated((1, 2), a.repeats, rate)
     ratio = max(rate[2]) / max(rate[1])
     mean_ratio = (sum(rate[2]) / len(rate[2])) / (sum(rate[1]) / len(rate[1]))
     print(f"  throughput 2 workers / 1 worker (fastest runs): {ratio:.2f}x  (mean: {mean_ratio:.2f}x; "

@@ -303,8 +303,8 @@ def test_run_keys_that_look_like_numbers_stay_text(tmp_path):
 
 def test_embedded_cluster_workers_allocate_as_a_plain_process_does():
     """Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's dynamic mmap
-    threshold: every large array is then a fresh mmap and the chain's tasks ran 15-30 % slower than in a
-    process pool (bench/bench_study.py). The embedded cluster's workers must have it unset and one arena,
+    threshold: every large array is then a fresh mmap and the chain's tasks ran slower than in a process
+    pool (bench/bench_study.py). The embedded cluster's workers must have it unset and one arena,
     and no statistical profiler sampling the task thread every 10 ms."""
     import dask
 
