@@ -317,7 +317,7 @@ void model_set_defaults(ModelInstance *m) {
 /* ------------------------------------------------------------------ right-hand side */
 
 typedef struct {
-    double K, dK, delta, d_e, N, N_c, F_f, M_p, M_g, T_s;
+    double K, delta, d_e, N, F_f, M_p, M_g, T_s;
 } MeshState;
 
 /* f(x) with the input T_e; dx may be NULL (outputs only). */
@@ -348,7 +348,7 @@ static void rhs(const ModelData *d, const CemgTable *T, const double *x, double 
         if (N > 0.0) N = 0.0;
     }                                /* else: contact loss, N = 0 */
     const double T_s = d->K_t * (x[S_THM] - x[S_THP]) + d->C_t * (wm - wp);
-    ms->K = K; ms->dK = dK; ms->delta = delta; ms->d_e = d_e; ms->N = N; ms->N_c = N - K * d_e;
+    ms->K = K; ms->delta = delta; ms->d_e = d_e; ms->N = N;
     ms->F_f = F_f; ms->M_p = M_p; ms->M_g = M_g; ms->T_s = T_s;
     if (!dx) return;
     dx[S_XP] = vxp; dx[S_YP] = vyp; dx[S_XG] = vxg; dx[S_YG] = vyg;

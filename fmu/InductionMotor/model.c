@@ -169,9 +169,7 @@ static void rhs(const ModelData *d, double t, const double *x, double *dx, Algeb
     double L[6][6], dLsr[3][3], v[3];
     const double th = 0.5 * d->P * x[6];
     inductances(d, th, L, dLsr);
-    double Lc[6][6];
-    memcpy(Lc, L, sizeof L);
-    solve_spd6(Lc, x, a->i);
+    solve_spd6(L, x, a->i);   /* factorises L in place: it is not needed afterwards */
     const double *is = a->i, *ir = a->i + 3;
     supply(d, t, v);
     double te = 0.0;
