@@ -152,7 +152,7 @@ def test_a_signal_mid_run_leaves_a_readable_file_marked_interrupted(tmp_path, lo
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, (delay, stdout, stderr)
-    assert "Traceback" not in stderr and f"stopped by {sig.name}" in stderr or f"interrupted by {sig.name}" in stderr
+    assert "Traceback" not in stderr and (f"stopped by {sig.name}" in stderr or f"interrupted by {sig.name}" in stderr)
     df, meta = read_results(out)
     assert meta["status"] == "interrupted" and sig.name in meta["error"], meta["error"]
     assert 0 < len(df) < len(long_reference) and meta["rows"] == len(df), delay

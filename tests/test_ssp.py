@@ -69,8 +69,6 @@ def test_exported_archive_is_read_by_fmpys_ssp_reader(tmp_path):
     assert {u.name for u in ssd.units} >= {"N.m", "rad/s"}
     # a second export of the same scenario is the same file
     assert export_ssp(short_default(tmp_path), tmp_path / "again.ssp").read_bytes() == path.read_bytes()
-    # a second export of the same scenario is the same file
-    assert export_ssp(short_default(tmp_path), tmp_path / "again.ssp").read_bytes() == path.read_bytes()
 
 
 FOREIGN_SSD = """<?xml version="1.0" encoding="UTF-8"?>

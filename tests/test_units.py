@@ -60,15 +60,10 @@ def test_the_step_loop_applies_the_affine_map_of_a_converted_block(n):
 
     from cemg.cosim.cosim_master import _affine
 
-    received = []
-
-    def set_real(comp, vr, count, values):
-        received.append(np.ctypeslib.as_array((ctypes.c_double * count).from_address(values)).copy())
-        return 0
-
     factor, offset = np.array([1 / (2 * math.pi / 60), 1e-3, 1.0][:n]), np.array([0.0, 0.0, -273.15][:n])
     row = np.array([7.0, 157.0, 2825.0, 293.15, 9.0])
     scratch = np.zeros(n)
-    assert set_real(None, None, n, _affine((factor, offset, scratch), row.ctypes.data + 8)) == 0
-    np.testing.assert_array_equal(received[0], factor * row[1:1 + n] + offset)
+    address = _affine((factor, offset, scratch), row.ctypes.data + 8)   # what setReal is handed
+    received = np.ctypeslib.as_array((ctypes.c_double * n).from_address(address)).copy()
+    np.testing.assert_array_equal(received, factor * row[1:1 + n] + offset)
     assert row.tolist() == [7.0, 157.0, 2825.0, 293.15, 9.0]
