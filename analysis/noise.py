@@ -10,9 +10,9 @@ Two conventions for what the SNR is relative to (``reference``):
 * ``"as_given"``: the mean square of the signal as given (MATLAB's ``'measured'``; the seed paper's
   convention, kept for its reproduction);
 * ``"fluctuating"``: the power of the signal with its mean removed (its variance). A diagnosis sees only
-  the fluctuation; on a displacement with a static deflection (``y_p``: mean -6.0e-8 m against 6.5e-9 m
-  RMS of fluctuation) the two differ by ``10 log10(P_as_given / P_fluctuating)`` = 19.3 dB
-  (:func:`reference_offset_db`), so "+10 dB" as given is -9.3 dB on the fluctuation, while on a zero-mean
+  the fluctuation; on a displacement with a static deflection (``y_p`` at 25 lb: mean -6.0e-8 m against
+  6.75e-9 m RMS of fluctuation) the two differ by ``10 log10(P_as_given / P_fluctuating)`` = 19.0 dB
+  (:func:`reference_offset_db`), so "+10 dB" as given is -9.0 dB on the fluctuation, while on a zero-mean
   current they agree. Channels meet on equal terms only on the fluctuating part.
 
 ``remove_mean=True`` is the older spelling of ``reference="fluctuating"``. :func:`snr_both_ways` states
@@ -125,7 +125,7 @@ def snr_both_ways(clean, noisy) -> dict:
 
 def reference_offset_db(x) -> float:
     """``10 log10(P_as_given / P_fluctuating)`` of a signal, dB (>= 0): an SNR stated on the signal as
-    given is this much lower on its fluctuating part (19.3 dB for the default run's ``y_p``; 0 for a
+    given is this much lower on its fluctuating part (19.0 dB for the default run's ``y_p``; 0 for a
     zero-mean signal)."""
     a = _signal(x)
     p_fluct = signal_power(a, remove_mean=True)

@@ -32,8 +32,8 @@ Penalty conventions (both accepted, by name):
 * ``penalty_factor`` (MATLAB's ``vmd(..., 'PenaltyFactor', a)``, whose documented update is
   ``1 / (1 + 2 a (2 pi (f - f_k))**2)``, ``f`` in cycles per sample): the same filter with
   ``alpha = 8 pi**2 a``. MATLAB's default ``PenaltyFactor = 1000`` is ``alpha = 78,956.8``.
-  (Only the penalty is converted; MATLAB's other defaults -- peak-based initialisation, ``tau = 0.01``,
-  its joint absolute/relative stopping rule -- are not reproduced.)
+  (Only the penalty is converted. MATLAB's peak-based initialisation is available as ``init="peaks"``;
+  its other defaults -- ``tau = 0.01``, its joint absolute/relative stopping rule -- are not reproduced.)
 
 Stopping rules:
 
@@ -478,10 +478,11 @@ def vmd(x, fs=1.0, *, K=5, alpha=None, penalty_factor=None, tau=0.0, dc=False, i
     VMDResult
         modes (K, N_out), centre_freqs_hz, omega history, n_iter, converged, u_diff, settings.
 
-    Memory is about ``(5 K + 9) N`` doubles (the iterate of K half spectra and, for ``iterate="vmdpy"``,
-    its checkpoint copy; the modes returned, the signal's half spectrum and frequency grid, the
-    multiplier, FFT work arrays): ~110 MB for N = 400,000 and K = 5 (bench/bench_analysis.py measures
-    the peak); ``iterate="last"`` needs no checkpoint, ``2 K N`` doubles fewer.
+    Peak memory is about ``(4 K + 4) N`` doubles: during the sweeps the iterate of K half spectra and,
+    for ``iterate="vmdpy"``, its checkpoint copy, with the signal's half spectrum and frequency grid (and
+    the multiplier when ``tau > 0``); the modes returned are made after the checkpoint is freed. About
+    75 MB for N = 400,000 and K = 5 (bench/bench_analysis.py prints the peak); ``iterate="last"`` needs
+    no checkpoint, about ``(3 K + 4) N``.
     """
     f = _as_signal(x, "x")
     if not (np.isscalar(fs) and np.isfinite(fs) and fs > 0):
