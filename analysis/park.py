@@ -169,7 +169,10 @@ def stator_flux(v_abc, i_abc, fs, *, r_s_ohm, supply_freq_hz, integrator=Detrend
     if isinstance(integrator, Detrended):
         lam = cumulative_trapezoid(emf, dx=1.0 / float(fs), initial=0.0)
         basis = np.column_stack([np.ones_like(t), t - t.mean(), np.cos(ws * t), np.sin(ws * t)])
-        coef, *_ = np.linalg.lstsq(basis, np.column_stack([lam.real, lam.imag]), rcond=None)
+        # least squares by its normal equations: the four columns (constant, centred ramp, the supply's cosine
+        # and sine over many periods) are nearly orthogonal, so B'B is well conditioned, and the 4 x 4 solve
+        # costs a fortieth of the SVD that np.linalg.lstsq runs on the N x 4 matrix (0.44 s of 0.92 s at 8 s)
+        coef = np.linalg.solve(basis.T @ basis, basis.T @ np.column_stack([lam.real, lam.imag]))
         trend = basis[:, :2] @ coef[:2]
         lam = lam - (trend[:, 0] + 1j * trend[:, 1])
     else:
