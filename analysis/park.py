@@ -60,7 +60,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from .mcsa import WINDOWS, line_amplitudes
 
-__all__ = ["clarke", "park_modulus", "park_instantaneous_frequency", "shaft_lines", "balanced_supply", "Detrended", "LowPassIntegrator",
+__all__ = ["clarke", "park_modulus", "park_instantaneous_frequency", "fundamental_frequency", "shaft_lines", "balanced_supply", "Detrended", "LowPassIntegrator",
            "stator_flux", "electromagnetic_torque"]
 
 
@@ -96,6 +96,24 @@ def park_instantaneous_frequency(i_a, i_b, i_c, fs):
     if np.any(np.hypot(al, be) == 0):
         raise ValueError("the space vector of the currents is zero at some sample: its angle is undefined there")
     return np.gradient(np.unwrap(np.arctan2(be, al)), 1.0 / float(fs)) / (2 * math.pi)
+
+
+def fundamental_frequency(i_a, i_b, i_c, fs) -> float:
+    """The currents' fundamental frequency, Hz: the mean rotation rate of their space vector, the slope of its
+    unwrapped angle fitted by least squares over the record (Kia, Henao & Capolino 2015 read the same angle's
+    derivative; its mean over the record is the supply's frequency, with the fault's phase ripple averaging out).
+    Where a drive sets the frequency itself (a field-oriented drive adds the slip frequency to the speed's), MCSA
+    reads its sidebands around this frequency, as an analyser reads the line off the current's spectrum."""
+    if isinstance(fs, bool) or not np.isscalar(fs) or not (np.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs = {fs!r}; allowed: a finite frequency > 0 Hz")
+    al, be = clarke(i_a, i_b, i_c)
+    if al.size < 2 or np.any(np.hypot(al, be) == 0):
+        raise ValueError("the space vector of the currents is zero at some sample (or the record has under 2 "
+                         "samples): its angle is undefined")
+    phase = np.unwrap(np.arctan2(be, al))
+    t = np.arange(phase.size) / float(fs)
+    tc = t - t.mean()
+    return float(np.dot(tc, phase - phase.mean()) / np.dot(tc, tc) / (2 * math.pi))
 
 
 def shaft_lines(x, fs, shaft_freq_hz, *, k=(1, 2, 3), window="hann") -> dict:
@@ -168,13 +186,16 @@ def stator_flux(v_abc, i_abc, fs, *, r_s_ohm, supply_freq_hz, integrator=Detrend
     ws = 2 * math.pi * float(supply_freq_hz)
     if isinstance(integrator, Detrended):
         lam = cumulative_trapezoid(emf, dx=1.0 / float(fs), initial=0.0)
-        basis = np.column_stack([np.ones_like(t), t - t.mean(), np.cos(ws * t), np.sin(ws * t)])
-        # least squares by its normal equations: the four columns (constant, centred ramp, the supply's cosine
-        # and sine over many periods) are nearly orthogonal, so B'B is well conditioned, and the 4 x 4 solve
-        # costs a fortieth of the SVD that np.linalg.lstsq runs on the N x 4 matrix (0.44 s of 0.92 s at 8 s)
-        coef = np.linalg.solve(basis.T @ basis, basis.T @ np.column_stack([lam.real, lam.imag]))
-        trend = basis[:, :2] @ coef[:2]
-        lam = lam - (trend[:, 0] + 1j * trend[:, 1])
+        # least squares of (constant, centred ramp, the supply's cosine and sine) by its normal equations, built
+        # from dot products: the four columns are nearly orthogonal over many supply periods, so the 4 x 4
+        # system is well conditioned, and no N x 4 matrix or complex temporary is made (an SVD of the stacked
+        # basis, np.linalg.lstsq, took a third of a current record's methods)
+        tc = t - t.mean()
+        cols = (np.ones_like(t), tc, np.cos(ws * t), np.sin(ws * t))
+        gram = np.array([[np.dot(a, b) for b in cols] for a in cols])
+        rhs = np.array([[np.dot(a, lam.real), np.dot(a, lam.imag)] for a in cols])
+        coef = np.linalg.solve(gram, rhs)
+        return lam.real - (coef[0, 0] + coef[1, 0] * tc), lam.imag - (coef[0, 1] + coef[1, 1] * tc)
     else:
         wc = 2 * math.pi * integrator.cutoff_hz
         b, a = signal.bilinear([1.0], [1.0, wc], fs=float(fs))    # 1 / (s + w_c), trapezoidal

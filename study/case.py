@@ -23,7 +23,18 @@ Knobs (units in the names):
 * ``load``: a load preset of the reference study (``"25lb"``, ``"50lb"``: brake torques of 25 and 50
   lbf.in on the gear shaft), or ``gear_torque_Nm`` given directly (then ``load`` is None);
 * ``V_ll_V``, ``f_s_Hz``: supply line-to-line RMS voltage and frequency (None: the template's);
-* ``template``: the scenario the case is put into (a shipped scenario name or a path);
+* ``speed_Hz``: the commanded shaft (pinion) speed, Hz (None: the template's). With a drive (the template's FMU
+  with a ``w_ref`` input, ``InverterDrive``) it is the speed reference ``w_ref = 2 pi speed_Hz`` (V/f: the
+  synchronous speed of the frequency it sets, the shaft runs below it by the slip; FOC: the speed held), and the
+  motor's sinusoidal hold and the drive's ``f_hold`` move to the electrical frequency ``(P/2) speed_Hz``. On a
+  grid supply (no drive) the supply frequency becomes ``(P/2) speed_Hz`` and its voltage follows the V/f line
+  of the template's voltage and frequency up to that voltage (constant flux below the template's frequency,
+  constant voltage above it, as a drive's base speed does; Bose, *Modern Power Electronics and AC Drives*,
+  ch. 8): a variable-frequency supply. Not with ``f_s_Hz`` (it sets the same frequency);
+* ``friction_mu``: the sliding friction coefficient of the gear pair's teeth (the GearPair parameter ``mu``;
+  None: the template's, else the FMU's default);
+* ``template``: the scenario the case is put into (a shipped scenario name or a path); a sweep grid may vary it
+  (``template = ["dol", "vf_drive", "foc_drive"]``: the supply);
 * ``table``: a mesh stiffness table of one's own (a path, or a file name of the GearPair FMU's resources/)
   instead of the model's; its header's crack level must be ``crack_percent``;
 * transmission-error faults of pinion tooth 0 (docs/faults.md; all zero by default, and then absent from the
@@ -43,6 +54,7 @@ import hashlib
 import math
 import os
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 
 from cemg.cosim.scenario import Scenario, ScenarioError, scenario_from_doc
@@ -69,7 +81,9 @@ DEFAULT_CRACK_PATH = CRACK_PATHS[0]
 #: the FMU parameters a case writes into its template: (the channel role whose FMU holds it, parameter) -> the
 #: knob that sets it (None: every case writes it). A sweep grid may not set one of them again as a parameter axis.
 CASE_WRITES = {("current", "V_ll"): "V_ll_V", ("current", "f_s"): "f_s_Hz", ("angle", "T_L"): None,
-               ("angle", "w_m0"): None, ("angle", "stiffness_table"): None}
+               ("angle", "w_m0"): None, ("angle", "stiffness_table"): None, ("angle", "mu"): "friction_mu"}
+#: the drive FMU's input of the speed reference (rad/s): a template whose FMU has it is drive-fed
+SPEED_REFERENCE_INPUT = "w_ref"
 
 # Initial speed guess (only shortens the settling; the settle time absorbs the rest): slip of the default
 # 5 hp machine against the gear-shaft torque, a straight line through the equivalent-circuit slips of the two
@@ -198,6 +212,8 @@ class Case(_ToothFaultFields):
     crack_start: str = "iso30_fillet"
     V_ll_V: float | None = None
     f_s_Hz: float | None = None
+    speed_Hz: float | None = None
+    friction_mu: float | None = None
     template: str = "default"
     table: str | None = None
     crack_angle_deg: float = DEFAULT_CRACK_ANGLE_DEG
@@ -243,10 +259,18 @@ class Case(_ToothFaultFields):
         if self.gear_torque_Nm is not None and not (isinstance(self.gear_torque_Nm, (int, float))
                                                     and 0.0 < self.gear_torque_Nm < 1e4):
             raise CaseError(f"case: gear_torque_Nm = {self.gear_torque_Nm!r} must be a number in (0, 1e4) N.m")
-        for name in ("V_ll_V", "f_s_Hz"):
+        for name in ("V_ll_V", "f_s_Hz", "speed_Hz"):
             v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                                      and v > 0):
                 raise CaseError(f"case: {name} = {v!r} must be a positive number")
+        if self.speed_Hz is not None and self.f_s_Hz is not None:
+            raise CaseError(f"case: speed_Hz = {self.speed_Hz:g} with f_s_Hz = {self.f_s_Hz:g}: both set the supply "
+                            "frequency; give one of them")
+        mu = self.friction_mu
+        if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 <= mu <= 1.0):
+            raise CaseError(f"case: friction_mu = {mu!r} must be a number in [0, 1] (the teeth's sliding friction "
+                            "coefficient)")
 
     @property
     def torque_Nm(self) -> float:
@@ -258,8 +282,11 @@ class Case(_ToothFaultFields):
         """Crack, crack start (where it matters), load and every supply knob given (``_V380``, ``_f60Hz``),
         so that two cases that differ in a knob never share a name."""
         supply = "".join(f"_{tag}{v:g}{unit}".replace(".", "p")
-                         for tag, v, unit in (("V", self.V_ll_V, ""), ("f", self.f_s_Hz, "Hz")) if v is not None)
-        return self._mesh_name + self._fault_name(RUNOUT_FAULTS) + supply
+                         for tag, v, unit in (("V", self.V_ll_V, ""), ("f", self.f_s_Hz, "Hz"),
+                                              ("n", self.speed_Hz, "Hz"), ("mu", self.friction_mu, ""))
+                         if v is not None)
+        template = "" if self.template == "default" else f"_{Path(self.template).stem}"
+        return self._mesh_name + self._fault_name(RUNOUT_FAULTS) + supply + template
 
     @property
     def _mesh_name(self) -> str:
@@ -283,7 +310,26 @@ class Case(_ToothFaultFields):
         if not self._default_geometry:
             d["crack_geometry"] = self._crack().geometry
         d.update(case=self.name, gear_torque_Nm=self.torque_Nm)
+        d.update(zip(("fault_type", "fault_size", "fault_size_unit"), self.fault()))
         return d
+
+    def fault(self) -> tuple[str, float, str]:
+        """(fault type, size, the size's unit) of this case, the map's fault label: ``("healthy", 0, "")``;
+        a crack ``("crack_straight_45deg", 60, "%")`` (Tian's crack of the shipped tables), ``"crack_straight_<a>deg"``
+        at another angle, ``"crack_lefm"``; ``("missing_tooth" or "broken_tooth", 1, "tooth")``; ``("spall", depth,
+        "um")``; ``("pinion_runout" or "gear_runout", runout, "um")``; ``("pitch_error", |error|, "um")``; and
+        ``("mixed", 0, "")`` for several faults at once (the map compares one fault type with the healthy case)."""
+        found = []
+        if self.crack_percent > 0:
+            kind = "crack_lefm" if self.crack_path == "lefm" else f"crack_straight_{self.crack_angle_deg:g}deg"
+            found.append((kind.replace(".", "p"), float(self.crack_percent), "%"))
+        found += [(name, 1.0, "tooth") for name in ("missing_tooth", "broken_tooth") if getattr(self, name)]
+        found += [(name.removesuffix("_um").removesuffix("_depth"), abs(float(getattr(self, name))), "um")
+                  for name in ("spall_depth_um", "pinion_runout_um", "gear_runout_um", "pitch_error_um")
+                  if getattr(self, name)]
+        if not found:
+            return "healthy", 0.0, ""
+        return found[0] if len(found) == 1 else ("mixed", 0.0, "")
 
     @property
     def _default_geometry(self) -> bool:
@@ -379,12 +425,16 @@ class Case(_ToothFaultFields):
                             f"[fmus.{motor_alias}], the FMUs of its angle and current channels (it has {sorted(fmus)})")
         gear = fmus[gear_alias].setdefault("parameters", {})
         motor = fmus[motor_alias].setdefault("parameters", {})
+        if self.speed_Hz is not None:
+            self._set_speed(fmus, motor)
         if self.V_ll_V is not None:
             motor["V_ll"] = float(self.V_ll_V)
         if self.f_s_Hz is not None:
             motor["f_s"] = float(self.f_s_Hz)
         f_s, poles = float(motor.get("f_s", 50.0)), int(motor.get("P", 4))
         gear["T_L"] = self.torque_Nm
+        if self.friction_mu is not None:
+            gear["mu"] = float(self.friction_mu)
         w_sync = 2.0 * math.pi * f_s / (poles / 2)
         gear["w_m0"] = round(w_sync * (1.0 - (_SLIP_AT_ZERO + _SLIP_PER_NM * self.torque_Nm)), 2)
         gear["stiffness_table"] = self.stiffness_table()
@@ -401,8 +451,48 @@ class Case(_ToothFaultFields):
         if log:
             logged = doc.setdefault("log", {}).setdefault("variables", [])
             logged += [q for q in log if q not in logged]
-        doc["labels"] = self.labels()
+        doc["labels"] = {**self.labels(), **self._condition_labels(fmus, gear_alias, motor)}
         return doc
+
+    def _set_speed(self, fmus: dict, motor: dict) -> None:
+        """``speed_Hz`` into the template's FMUs (the knob's docstring above): the drive's speed reference and
+        hold frequency, or the grid's frequency and its V/f voltage; the motor's hold frequency either way."""
+        poles = int(motor.get("P", 4))
+        f_e = 0.5 * poles * float(self.speed_Hz)      # electrical frequency of the synchronous speed, Hz
+        drives = [f for f in fmus.values() if SPEED_REFERENCE_INPUT in (f.get("inputs") or {})]
+        if len(drives) > 1:
+            raise CaseError(f"case {self.name}: template {self.template} has {len(drives)} FMUs with a "
+                            f"{SPEED_REFERENCE_INPUT} input; speed_Hz needs one drive")
+        if drives:
+            drive = drives[0]
+            drive["inputs"][SPEED_REFERENCE_INPUT] = 2.0 * math.pi * float(self.speed_Hz)
+            params = drive.setdefault("parameters", {})
+            if params.get("f_hold", 0.0):     # a sinusoidal hold (f_hold = 0: a zero-order hold, the PWM mode)
+                params["f_hold"] = motor["f_s"] = f_e
+            return
+        v0, f0 = float(motor.get("V_ll", 400.0)), float(motor.get("f_s", 50.0))
+        motor["V_ll"] = v0 * min(1.0, f_e / f0)
+        motor["f_s"] = f_e
+
+    def _condition_labels(self, fmus: dict, gear_alias: str, motor: dict) -> dict:
+        """The operating condition of the case as the map groups it, every value stated even where the case
+        leaves it to the template: ``supply`` (the template's name), ``speed_Hz`` (the commanded shaft speed,
+        Hz: the drive's speed reference, or the synchronous speed of the grid's frequency) and ``friction_mu``
+        (the gear pair's, else its FMU's default)."""
+        drives = [f for f in fmus.values() if SPEED_REFERENCE_INPUT in (f.get("inputs") or {})]
+        poles = int(motor.get("P", 4))
+        if self.speed_Hz is not None:
+            speed = float(self.speed_Hz)
+        elif drives:
+            speed = float(drives[0]["inputs"][SPEED_REFERENCE_INPUT]) / (2.0 * math.pi)
+        else:
+            speed = float(motor.get("f_s", 50.0)) / (0.5 * poles)
+        gear = fmus[gear_alias]
+        mu = gear.get("parameters", {}).get("mu")
+        if mu is None:
+            mu = _parameter_start(gear.get("fmu", ""), "mu")
+        return {"supply": Path(self.template).stem, "speed_Hz": round(speed, 6),
+                **({} if mu is None else {"friction_mu": float(mu)})}
 
     def scenario(self, **kwargs) -> Scenario:
         """The :class:`cemg.cosim.scenario.Scenario` of this case (relative paths from the template's folder),
@@ -429,6 +519,23 @@ class Case(_ToothFaultFields):
                 raise CaseError(f"case {self.name}: table {path} is for a {level} % crack, not "
                                 f"crack_percent = {self.crack_percent:g} %")
         return path
+
+
+@lru_cache(maxsize=32)
+def _parameter_start(fmu: str, variable: str) -> float | None:
+    """The start value of a shipped FMU's parameter (its model description), or None where the FMU or the
+    variable is not shipped (a user's FMU, or a path: the label is then left out)."""
+    from cemg.fmus.builder import fmu_path
+    from fmpy import read_model_description
+
+    try:
+        md = read_model_description(str(fmu_path(fmu)))
+    except Exception:   # noqa: BLE001 - not a shipped FMU name: no default to state
+        return None
+    for v in md.modelVariables:
+        if v.name == variable and v.start is not None:
+            return float(v.start)
+    return None
 
 
 def _stiffness_code_hash() -> str:

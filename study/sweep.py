@@ -153,6 +153,7 @@ class Point:
     crack_percent: float | None = None
     source: str = ""         # where the point's scenario comes from, for messages: "<spec file> point <name>"
     label_units: dict = field(default_factory=dict)   # units of the FMU parameter axes (model descriptions)
+    settings: dict = field(default_factory=dict)      # its grid's own settings (sweep_spec.GRID_SETTINGS)
 
 
 def _slug(v) -> str:
@@ -162,16 +163,19 @@ def _slug(v) -> str:
 #: the grid axes that the case's own name spells out (cemg.study.case.Case.name)
 CASE_NAME_AXES = ("crack_percent", "crack_angle_deg", "crack_path", "load", "gear_torque_Nm", "V_ll_V", "f_s_Hz",
                   "spall_depth_um", "spall_length_mm", "spall_position_mm", "missing_tooth", "broken_tooth",
-                  "pinion_runout_um", "gear_runout_um", "pitch_error_um")  # the faults: cemg.study.case.FAULT_FIELDS
+                  "pinion_runout_um", "gear_runout_um", "pitch_error_um",  # the faults: cemg.study.case.FAULT_FIELDS
+                  "speed_Hz", "friction_mu", "template")   # the condition knobs (Case.name tags them)
 
 
-def _point_name(values: dict, case) -> str:
+def _point_name(values: dict, case, settings: dict | None = None) -> str:
     """A readable name, unique over the grid: the case's name (crack, load and supply), then every other
     axis' value. It is the file stem of the point's artefacts and its ``case`` label, so that two points
     that differ in any knob (an FMU parameter axis included) never share a case name (the cache key, not
     the name, decides identity)."""
     parts = [case.name] if case is not None else []
     parts += [f"{a.split('.', 1)[-1]}{_slug(v)}" for a, v in values.items() if a not in CASE_NAME_AXES]
+    if settings and "duration_s" in settings:   # a grid's own run length: the same case run longer
+        parts.append(f"{_slug(float(settings['duration_s']))}s")
     return "_".join(parts) or "run"
 
 
@@ -197,7 +201,7 @@ def _template_doc(spec: SweepSpec, values: dict):
         if "gear_torque_Nm" in case_values:
             case_values["load"] = None
         try:
-            case = Case(template=spec.scenario, **case_values)
+            case = Case(**{"template": spec.scenario, **case_values})   # a template axis wins over [sweep]
             doc = case.scenario_doc()
             crack = role(channels_of_doc(doc, spec.scenario), "crack_level", f"sweep.scenario = {spec.scenario!r}")
         except CemgError as exc:   # CaseError, or a template that declares no crack_level channel
@@ -252,11 +256,14 @@ def iter_points(spec: SweepSpec, cache: ArtefactCache) -> Iterator[Point]:
     base_dir = shipped_scenario(spec.scenario).parent   # relative FMU paths: from the template's folder
     descriptions, identities = {}, {}
     code = _code_version("cemg.cosim")   # once: importlib.metadata parses each package's METADATA per call
-    checked_rates = set()
-    for i, values in enumerate(spec.points()):
+    checked_rates, seen_runs = set(), set()
+    i = -1
+    for values, settings in spec.points_with_settings():
         doc, case = _template_doc(spec, values)
+        if case is not None:
+            base_dir = shipped_scenario(case.template).parent
         fmus = doc.get("fmus", {})
-        for axis in spec.parameter_axes:
+        for axis in (a for a in spec.parameter_axes if a in values):   # a sub-grid may leave an axis out
             alias, name = axis.split(".", 1)
             if alias not in fmus:
                 raise SweepSpecError(f"{spec.source}: grid.{axis}: the scenario has no FMU {alias!r} "
@@ -264,11 +271,12 @@ def iter_points(spec: SweepSpec, cache: ArtefactCache) -> Iterator[Point]:
             fmus[alias].setdefault("parameters", {})[name] = values[axis]
         sim = doc.setdefault("simulation", {})
         sim.update(spec.simulation)
+        sim.update({k: settings[k] for k in ("duration_s",) if k in settings})   # the point's grid's own
         sim.pop("output", None)
         logged = doc.setdefault("log", {}).setdefault("variables", [])
         logged += [q for q in [spec.angle_channel, *spec.channels.values()] if q not in logged]
-        name = _point_name(values, case)
-        labels = dict(case.labels()) if case is not None else {}
+        name = _point_name(values, case, settings)
+        labels = dict(doc.get("labels", {})) if case is not None else {}   # the case's, with its condition
         labels.update({a: v for a, v in values.items()})
         if case is not None:
             labels["case"] = name   # the case's knobs and every parameter axis
@@ -289,34 +297,43 @@ def iter_points(spec: SweepSpec, cache: ArtefactCache) -> Iterator[Point]:
         source = f"{spec.source} point {name}"
         try:
             sc = scenario_from_doc(doc, text=text, source=source, base_dir=base_dir)
-            for alias in sc.fmus:
-                if alias not in descriptions:
-                    path = resolve_fmu(sc, alias)
-                    descriptions[alias] = read_model_description(str(path))
-                    identities[alias] = fmu_identity(path)
-            validate(sc, descriptions)
+            # by the FMU's file, not its alias: a template axis puts other FMUs under one alias (dol's
+            # InductionMotor and vf_drive's InductionMotorV are both "electrical")
+            paths = {alias: str(resolve_fmu(sc, alias)) for alias in sc.fmus}
+            for path in paths.values():
+                if path not in descriptions:
+                    descriptions[path] = read_model_description(path)
+                    identities[path] = fmu_identity(path)
+            validate(sc, {alias: descriptions[path] for alias, path in paths.items()})
         except ScenarioError as exc:
             raise SweepSpecError(f"{spec.source}: grid point {values}: {exc}") from None
-        _check_against_run(spec, sc, checked_rates)
+        _check_against_run(spec, sc, checked_rates, spec.record_lengths_of(settings))
         run_inputs = {"artefact": "run", "scenario": tomli_w.dumps(keyed),
-                      "fmus": {a: identities[a] for a in sc.fmus}, "tables": tables, "code": code}
+                      "fmus": {a: identities[paths[a]] for a in sc.fmus}, "tables": tables, "code": code}
+        run_key = content_key(run_inputs)
+        if len(spec.grids) > 1:
+            # two grids may spell one run differently ({crack_percent = 0} and {spall_depth_um = 0}): run once
+            if run_key in seen_runs:
+                continue
+            seen_runs.add(run_key)
+        i += 1
         p = Point(index=i, values=values, labels=labels, name=name, text=text, base_dir=str(base_dir),
-                  run_inputs=run_inputs,
+                  run_inputs=run_inputs, settings=dict(settings),
                   crack_percent=float(case.crack_percent) if case is not None else None, source=source,
-                  label_units={a: _parameter_unit(descriptions[a.split(".", 1)[0]], a.split(".", 1)[1])
-                               for a in spec.parameter_axes})
-        p.run_key = content_key(run_inputs)
+                  label_units={a: _parameter_unit(descriptions[paths[a.split(".", 1)[0]]], a.split(".", 1)[1])
+                               for a in spec.parameter_axes if a.split(".", 1)[0] in paths})
+        p.run_key = run_key
         yield p
 
 
-def _check_against_run(spec: SweepSpec, sc, checked_rates: set) -> None:
+def _check_against_run(spec: SweepSpec, sc, checked_rates: set, record_lengths_s: list | None) -> None:
     """The analysis settings that depend on the run a point will produce, checked before anything runs:
     every record length within the logged duration, and the VMD settings (K and ``vmd_options``) by the
     VMD's own argument checks (:func:`cemg.analysis.vmd.vmd` on a short test tone at the run's sampling
     rate, once per rate: an initial centre frequency, in Hz, must lie below the run's Nyquist frequency)."""
-    too_long = [T for T in spec.record_lengths_s or [] if T > sc.duration_s * (1 + 1e-9)]
+    too_long = [T for T in record_lengths_s or [] if T > sc.duration_s * (1 + 1e-9)]
     if too_long:
-        raise SweepSpecError(f"{spec.source}: analysis.record_lengths_s = {spec.record_lengths_s} has "
+        raise SweepSpecError(f"{spec.source}: analysis.record_lengths_s = {record_lengths_s} has "
                              f"{too_long} s, longer than the logged duration_s = {sc.duration_s:g} s of the run "
                              "([simulation] duration_s); allowed: 0 < T <= duration_s")
     fs = 1.0 / sc.step_s   # the master logs every communication step
@@ -344,7 +361,9 @@ def noise_seed(point: Point, channel: str, snr_db: float, seed: int) -> int:
     learn the draw instead of the crack. The data set's windows use the same seed, so a window row is the
     very noisy signal its features were computed from."""
     snr_code = int(round(snr_db * 100)) % 2 ** 32 if math.isfinite(snr_db) else 2 ** 32 - 1
-    digest = hashlib.sha256(content_key({"point": point.values, "channel": channel}).encode()).digest()
+    # a [[grid]] point with settings of its own (a longer run) is another point than the same values without
+    point_id = {"point": point.values, "channel": channel, **({"settings": point.settings} if point.settings else {})}
+    digest = hashlib.sha256(content_key(point_id).encode()).digest()
     words = [int.from_bytes(digest[i:i + 4], "little") for i in range(0, 16, 4)]
     return int(np.random.SeedSequence([int(seed), snr_code, *words]).generate_state(1)[0])
 
@@ -375,7 +394,7 @@ def task_planner(spec: SweepSpec) -> Callable[[Point], list[Task]]:
     settings, methods_settings = spec.analysis_settings(), spec.methods_settings()
     def of(p: Point) -> list[Task]:
         tasks = []
-        for snr in spec.snrs_db:
+        for snr in spec.snrs_of(p.settings):
             # the noise-free baseline (+inf dB) is deterministic: one seed is enough
             for seed in (spec.seeds if math.isfinite(snr) else spec.seeds[:1]):
                 for name, col in spec.channels.items():
@@ -390,7 +409,8 @@ def task_planner(spec: SweepSpec) -> Callable[[Point], list[Task]]:
                         role = registry.ChannelRole.of(name, where=f"{spec.source}: analysis.channels (with methods "
                                                                    "= true, named by role) name")
                         m_inputs = {**inputs, "artefact": "methods", "analysis": methods_settings,
-                                    "record_lengths_s": spec.record_lengths_s, "methods": registry.names(role)}
+                                    "record_lengths_s": spec.record_lengths_of(p.settings),
+                                    "methods": registry.names(role)}
                         tasks.append(Task("methods", p, snr, seed, name, m_inputs))
                 if spec.dataset is not None:
                     inputs = {"artefact": "windows", "run": p.run_key, "channels": spec.channels,
@@ -581,6 +601,27 @@ def _phases_of(run_path: str, meta: dict, column: str) -> tuple:
     return phases, None if r_s is None else float(r_s), None if poles is None else int(poles)
 
 
+def _supply_freq(meta: dict, column: str, phases: dict | None, fs: float) -> float:
+    """The supply frequency MCSA reads the current's sidebands around, Hz: the motor's own ``f_s`` where it
+    makes its supply (an internal sinusoid at exactly that frequency), else, where a drive or a grid FMU feeds it,
+    the fundamental of the logged phase currents (:func:`cemg.analysis.park.fundamental_frequency`: a
+    field-oriented drive runs at the speed's frequency plus the slip's, 2 Hz at rated load, which the motor's
+    hold frequency ``f_s`` does not know)."""
+    from cemg.analysis.park import fundamental_frequency
+    from cemg.study.channels import _recorded_values, alias_of, supply_freq_of
+
+    alias = alias_of(column)
+    fed = any(t.split(" -> ")[-1] == f"{alias}.v_as" for t in meta.get("connections", [])) or \
+        "v_as" in (meta.get("fmus", {}).get(alias, {}).get("inputs") or {})
+    if fed and phases is not None and {"i_as", "i_bs"} <= set(phases):
+        i_a, i_b = phases["i_as"], phases["i_bs"]
+        return fundamental_frequency(i_a, i_b, phases.get("i_cs", -(i_a + i_b)), fs)
+    if fed and "f_s" not in _recorded_values(meta, alias):
+        raise ValueError(f"results of {meta.get('scenario_file', '?')}: the motor {alias!r} is fed by another FMU "
+                         "and its phase currents i_as, i_bs are not logged: no supply frequency to read")
+    return supply_freq_of(meta, alias)
+
+
 def _label(table: pd.DataFrame, inputs: dict) -> pd.DataFrame:
     """The task's SNR, seed index, signal, labels and run key as columns of its table."""
     table["snr_db"] = inputs["snr_db"]   # +inf: the noise-free baseline
@@ -621,14 +662,13 @@ def methods_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_perc
         from cemg.analysis.pipeline import analyse_methods
         from cemg.analysis.method_record import PHASE_CURRENTS
         from cemg.analysis.registry import ChannelRole
-        from cemg.study.channels import supply_freq_of
 
         a = inputs["analysis"]
         x, angle, fs, order, meta = _record_of(run, inputs, crack_percent)
         role = ChannelRole.of(inputs["channel"])   # declared by the spec's channel name, never guessed
-        f_s = supply_freq_of(meta, inputs["column"].split(".")[0]) if role is ChannelRole.CURRENT else None
         phases, r_s, poles = (_phases_of(run["path"], meta, inputs["column"]) if role is ChannelRole.CURRENT
                               else (None, None, None))
+        f_s = _supply_freq(meta, inputs["column"], phases, fs) if role is ChannelRole.CURRENT else None
         variable = inputs["column"].split(".", 1)[-1]
         snr = inputs["snr_db"]
         rows = []

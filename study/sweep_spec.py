@@ -6,8 +6,10 @@
     duration_s = 0.2
     [grid]                        # axes; the points are their Cartesian product, in the order given
     crack_percent = [0, 30, 60]   # a Case knob (cemg.study.case.Case): crack_percent, crack_start, load,
-    load = ["25lb", "50lb"]       #   gear_torque_Nm, V_ll_V, f_s_Hz
+    load = ["25lb", "50lb"]       #   gear_torque_Nm, V_ll_V, f_s_Hz, speed_Hz, friction_mu, template, faults
     "electrical.V_ll" = [380.0, 400.0]   # or any FMU parameter by qualified name alias.parameter
+                                  # or several grids, [[grid]] tables: their points joined in order, a
+                                  # point two grids share run once; an axis a grid leaves out is the template's
     [noise]
     snr_db = [-10, 10]            # dB; "inf" (a string) or inf: the noise-free baseline (one seed)
     seeds = 2                     # a count (0 .. n-1) or a list of distinct integers
@@ -48,7 +50,9 @@ CASE_AXES = ("crack_percent", "crack_start", "crack_angle_deg", "crack_path", "l
              "f_s_Hz",
              # the transmission-error faults (cemg.study.case.FAULT_FIELDS; tests/study/test_case.py checks the two agree)
              "spall_depth_um", "spall_length_mm", "spall_position_mm", "missing_tooth", "broken_tooth",
-             "pinion_runout_um", "gear_runout_um", "pitch_error_um")
+             "pinion_runout_um", "gear_runout_um", "pitch_error_um",
+             # the operating condition (the supply's scenario, the commanded speed, the teeth's friction)
+             "template", "speed_Hz", "friction_mu")
 TOP_KEYS = {"sweep", "simulation", "grid", "noise", "analysis", "dataset", "output", "report"}
 ANALYSIS_KEYS = {"channels", "vmd_K", "vmd_options", "vmd_max_iter", "require_vmd_convergence", "points_per_rev",
                  "angle_channel", "mesh_order", "snr_reference", "methods", "chain", "record_lengths_s"}
@@ -82,7 +86,8 @@ class SweepSpecError(CemgError, ValueError):
 class SweepSpec:
     source: str                      # the spec file (or "<string>")
     scenario: str                    # the template: shipped name or path
-    grid: dict                       # axis -> list of values (insertion order = point order)
+    grid: dict                       # axis -> list of values (insertion order = point order); with several
+                                     # grids, every axis of any of them with the values of all, in order
     snrs_db: tuple = (-10.0, 10.0)
     seeds: tuple = (0,)
     channels: dict = field(default_factory=dict)   # name -> logged variable
@@ -101,17 +106,51 @@ class SweepSpec:
     dataset: dict | None = None      # None: no data set; else the [dataset] settings with defaults
     output_dir: Path | None = None
     transfer: bool = False           # [report] transfer: the map's report computes the linearised paths
+    grids: tuple = ()                # the sub-grids ([[grid]] tables), each axis -> values; () = (grid,)
+    grid_settings: tuple = ()        # per sub-grid, its own GRID_SETTINGS (duration_s, record_lengths_s, snr_db)
+
+    def __post_init__(self):
+        if not self.grids:
+            self.grids = (self.grid,)
+        if not self.grid_settings:
+            self.grid_settings = tuple({} for _ in self.grids)
 
     def points(self):
-        """The grid points, one at a time (a generator): one dict axis -> value per point (Cartesian product,
-        the last axis fastest)."""
-        axes = list(self.grid)
-        return (dict(zip(axes, values)) for values in itertools.product(*(self.grid[a] for a in axes)))
+        """The grid points, one at a time (a generator): one dict axis -> value per point (each grid's
+        Cartesian product, the last axis fastest, the grids in order; a point already given by an earlier
+        grid with the same settings is not given again)."""
+        return (values for values, _ in self.points_with_settings())
+
+    def points_with_settings(self):
+        """``(values, settings)`` per point: :meth:`points` with its grid's own settings (a dict of
+        :data:`GRID_SETTINGS`, empty where the grid overrides nothing)."""
+        def gen():
+            seen = set()
+            for grid, settings in zip(self.grids, self.grid_settings):
+                axes = list(grid)
+                for values in itertools.product(*(grid[a] for a in axes)):
+                    point = dict(zip(axes, values))
+                    if len(self.grids) > 1:
+                        key = repr((sorted(point.items()), sorted(settings.items())))
+                        if key in seen:
+                            continue
+                        seen.add(key)
+                    yield point, settings
+        return gen()
+
+    def snrs_of(self, settings: dict) -> tuple:
+        """The SNRs (dB) of a point of a grid with these settings: the grid's own, else ``[noise] snr_db``."""
+        return settings.get("snr_db", self.snrs_db)
+
+    def record_lengths_of(self, settings: dict) -> list | None:
+        """The record lengths (s) of a point of a grid with these settings: the grid's own, else [analysis]'s."""
+        return settings.get("record_lengths_s", self.record_lengths_s)
 
     @property
     def n_points(self) -> int:
-        """The number of grid points (simulations): the product of the axes' lengths."""
-        return math.prod(len(v) for v in self.grid.values())
+        """The number of grid points (simulations): the product of the axes' lengths, summed over the grids
+        (an upper bound where grids share points, each run once)."""
+        return sum(math.prod(len(v) for v in grid.values()) for grid in self.grids)
 
     @property
     def n_analyses(self) -> int:
@@ -224,6 +263,9 @@ def check_map_grid(spec: "SweepSpec") -> None:
     needs a ``crack_percent`` axis with 0 % and at least one cracked level."""
     if spec.chain:
         return
+    if len(spec.grids) > 1 or any(a in spec.grid for a in FAULT_AXES if a != "crack_percent"):
+        _check_fault_grid(spec)
+        return
     levels = spec.grid.get("crack_percent")
     if levels is None:
         raise SweepSpecError(f"{spec.source}: grid has no crack_percent axis; a methods-only sweep "
@@ -233,6 +275,29 @@ def check_map_grid(spec: "SweepSpec") -> None:
         raise SweepSpecError(f"{spec.source}: grid.crack_percent = {levels} must hold 0 (the healthy reference) "
                              "and at least one cracked level: a methods-only sweep (analysis.chain = false) "
                              "writes the detectability map of healthy against cracked records")
+
+
+#: the grid axes that make a point faulty (a crack level, or a fault of docs/faults.md)
+FAULT_AXES = ("crack_percent", "spall_depth_um", "missing_tooth", "broken_tooth", "pinion_runout_um",
+              "gear_runout_um", "pitch_error_um")
+
+
+def _check_fault_grid(spec: "SweepSpec") -> None:
+    """A methods-only sweep over several grids or fault types (the map over faults,
+    :mod:`cemg.study.fault_map`) compares healthy points with faulty ones: some point must be healthy (every
+    fault axis it sets at zero) and some faulty."""
+    healthy = faulty = False
+    for point in spec.points():
+        if any(point.get(a) for a in FAULT_AXES):
+            faulty = True
+        else:
+            healthy = True
+        if healthy and faulty:
+            return
+    raise SweepSpecError(f"{spec.source}: the grid has no {'healthy' if faulty else 'faulty'} point: a methods-only "
+                         "sweep (analysis.chain = false) writes the detectability map of healthy against faulty "
+                         f"records, so some point needs every fault axis ({', '.join(FAULT_AXES)}) at 0 and some "
+                         "point a fault")
 
 
 def vmd_options_of(ana: dict, err) -> dict | None:
@@ -298,7 +363,8 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     if unknown:
         raise err("top level", f"has unknown table(s) {sorted(unknown)}; allowed {sorted(TOP_KEYS)}")
     scenario = _scenario_of(table("sweep", {"scenario", "description"}, required=True), base_dir, err)
-    grid = _grid_of(table("grid", required=True), err)
+    grids, grid_settings = _grids_of(doc.get("grid"), err)
+    grid = _union(grids)
     template = _template_channels(scenario, err)
     _check_knobs_once(grid, template, err)
     snrs, seeds = _noise_of(table("noise", {"snr_db", "seeds"}), err)
@@ -310,7 +376,9 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     transfer = table("report", {"transfer"}).get("transfer", False)
     if not isinstance(transfer, bool):
         raise err("[report] transfer", f"= {transfer!r} must be true or false")
-    return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()}, snrs_db=snrs,
+    return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()},
+                     grids=tuple({k: list(v) for k, v in g.items()} for g in grids),
+                     grid_settings=tuple(grid_settings), snrs_db=snrs,
                      seeds=seeds, **analysis, simulation=dict(sim), dataset=dataset, output_dir=output_dir,
                      transfer=transfer)
 
@@ -326,6 +394,61 @@ def _scenario_of(sweep: dict, base_dir, err) -> str:
         if not Path(scenario).is_file():
             raise err("sweep.scenario", f"= {sweep['scenario']!r}: no such file {scenario}")
     return scenario
+
+
+#: what a [[grid]] table may set for its own points besides its axes: the logged duration of their runs (s),
+#: the record lengths of their methods (s) and their SNRs (dB; a list, as [noise] snr_db); the map gives its
+#: few 60 s runs their own lengths and SNRs, so that the long records cost only where they are asked for
+GRID_SETTINGS = ("duration_s", "record_lengths_s", "snr_db")
+
+
+def _grids_of(grid, err) -> tuple:
+    """``[grid]`` (one table) or ``[[grid]]`` (an array of tables, each a grid), each checked by
+    :func:`_grid_of`; a key of ``[[grid]]`` number ``k`` is named ``grid[k].axis`` in messages. Returns (the
+    grids, their settings)."""
+    if grid is None:
+        raise err("[grid]", "is missing")
+    if isinstance(grid, dict):
+        if set(GRID_SETTINGS) & set(grid):
+            raise err("[grid]", f"sets {sorted(set(GRID_SETTINGS) & set(grid))}: only a [[grid]] table of several "
+                                "grids has settings of its own (one grid takes [simulation], [analysis] and [noise])")
+        return [_grid_of(grid, err)], [{}]
+    if not isinstance(grid, list) or not grid or not all(isinstance(g, dict) for g in grid):
+        raise err("[grid]", "must be a table of axes, or [[grid]] tables (several grids whose points are joined)")
+    grids, settings = [], []
+    for k, g in enumerate(grid):
+        def err_k(key, msg, k=k):
+            return err(key.replace("grid", f"grid[{k}]", 1) if key.startswith(("grid", "[grid")) else key, msg)
+        own = {key: g[key] for key in GRID_SETTINGS if key in g}
+        grids.append(_grid_of({a: v for a, v in g.items() if a not in own}, err_k))
+        settings.append(_grid_settings(own, err_k))
+    return grids, settings
+
+
+def _grid_settings(own: dict, err) -> dict:
+    """One [[grid]] table's :data:`GRID_SETTINGS`, checked as [simulation], [analysis] and [noise] check them."""
+    out = {}
+    if "duration_s" in own:
+        d = own["duration_s"]
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not (math.isfinite(d) and d > 0):
+            raise err("grid.duration_s", f"= {d!r} must be a positive number of seconds")
+        out["duration_s"] = float(d)
+    if "record_lengths_s" in own:
+        out["record_lengths_s"] = _record_lengths(own["record_lengths_s"], True,
+                                                  lambda key, msg: err(key.replace("analysis", "grid"), msg))
+    if "snr_db" in own:
+        out["snr_db"] = _noise_of({"snr_db": own["snr_db"]}, lambda key, msg: err(key.replace("noise", "grid"), msg))[0]
+    return out
+
+
+def _union(grids: list) -> dict:
+    """Every axis of the grids with the distinct values of all of them, in the order first met."""
+    out: dict = {}
+    for g in grids:
+        for axis, values in g.items():
+            have = out.setdefault(axis, [])
+            have += [v for v in values if not any(repr(v) == repr(h) for h in have)]
+    return out
 
 
 def _grid_of(grid: dict, err) -> dict:

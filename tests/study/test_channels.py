@@ -81,7 +81,7 @@ def test_a_template_without_an_angle_channel_is_refused_by_the_case(tmp_path):
     text = (SCENARIO_DIR / "default.toml").read_text()
     path = tmp_path / "no_angle.toml"
     path.write_text(text.replace('angle = "mechanical.theta_p"\n', ""))
-    with pytest.raises(CaseError, match=r"case crack00_25lb: template .*no_angle\.toml: the scenario's \[channels\] "
+    with pytest.raises(CaseError, match=r"case crack00_25lb_no_angle: template .*no_angle\.toml: the scenario's \[channels\] "
                                         r"declares no angle"):
         Case(template=str(path)).scenario_doc()
 
