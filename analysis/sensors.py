@@ -30,6 +30,7 @@ Noise from ``numpy.random.default_rng(seed)``: a seed gives the same record.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -40,7 +41,8 @@ import numpy as np
 from scipy import signal
 
 __all__ = ["G_N", "CurrentSensor", "Accelerometer", "DecimationFIR", "Daq", "Quantised", "Record", "adc",
-           "measure", "LA_55_P", "PCB_352C33", "NI_9234", "NI_9215", "IDEAL_DAQ"]
+           "measure", "LA_55_P", "PCB_352C33", "NI_9234", "NI_9215", "IDEAL_DAQ", "PresetChain", "PRESET_CHAINS",
+           "preset_chain"]
 
 #: standard acceleration of gravity, m/s^2 per g (3rd CGPM 1901; ISO 80000-3)
 G_N = 9.80665
@@ -442,3 +444,51 @@ NI_9215 = Daq("NI 9215", bits=16, full_scale_v=10.0, sample_rate_hz=100_000.0, a
 
 #: a channel that adds nothing measurable at 100 kHz: 32 bits over +-100 V (q = 47 nV), no noise, no filter
 IDEAL_DAQ = Daq("ideal", bits=32, full_scale_v=100.0, sample_rate_hz=100_000.0, anti_alias=None)
+
+
+# ---- measurement chains by name (the sweep's measurement axis, docs/sweeps.md) ----
+
+@dataclass(frozen=True)
+class PresetChain:
+    """A named measurement chain: ``sensor`` -> ``daq`` (:func:`measure`). ``quantity`` is what the sensor
+    measures: ``"current"`` (A, a :class:`CurrentSensor`) or ``"acceleration"`` (m/s^2, an
+    :class:`Accelerometer`)."""
+    name: str
+    sensor: CurrentSensor | Accelerometer
+    daq: Daq
+
+    @property
+    def quantity(self) -> str:
+        return "current" if isinstance(self.sensor, CurrentSensor) else "acceleration"
+
+    def parameters(self) -> dict:
+        """Every parameter of the chain (a JSON-able dict: the class and fields of the sensor and the DAQ, the
+        anti-alias filter's included), so that a cache key changes with any of them, not only the name."""
+        def of(obj):
+            return {"type": type(obj).__name__, **dataclasses.asdict(obj)}
+
+        return {"name": self.name, "sensor": of(self.sensor), "daq": of(self.daq)}
+
+    def measure(self, x, fs_hz: float, *, seed) -> Record:
+        """:func:`measure` of ``x`` through this chain."""
+        return measure(x, fs_hz, self.sensor, self.daq, seed=seed)
+
+
+#: the measurement chains a sweep's ``[noise] presets`` may name: each sensor preset on each DAQ preset
+#: (values and sources above and in docs/sensors.md); "ideal" is :data:`IDEAL_DAQ` (the sensor alone)
+PRESET_CHAINS = {c.name: c for c in (
+    PresetChain("LA55P_NI9234", LA_55_P, NI_9234),
+    PresetChain("LA55P_NI9215", LA_55_P, NI_9215),
+    PresetChain("LA55P_ideal", LA_55_P, IDEAL_DAQ),
+    PresetChain("PCB352C33_NI9234", PCB_352C33, NI_9234),
+    PresetChain("PCB352C33_NI9215", PCB_352C33, NI_9215),
+    PresetChain("PCB352C33_ideal", PCB_352C33, IDEAL_DAQ),
+)}
+
+
+def preset_chain(name: str) -> PresetChain:
+    """The chain of :data:`PRESET_CHAINS` called ``name``; ValueError listing the allowed names."""
+    try:
+        return PRESET_CHAINS[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"measurement preset {name!r}; allowed {sorted(PRESET_CHAINS)}") from None

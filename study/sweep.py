@@ -52,8 +52,8 @@ import pandas as pd
 
 from cemg.study.cache import ArtefactCache, content_key, file_sha256, write_atomic
 from cemg.study.dataset import dataset_summary
-from cemg.study.sweep_spec import (ANALYSES_PER_POINT, MAX_POINTS, SweepSpec, SweepSpecError, check_map_grid,
-                                   check_size, check_spec, load_spec)
+from cemg.study.sweep_spec import (ACCELERATION_VARIABLE, ANALYSES_PER_POINT, AWGN, MAX_POINTS, SweepSpec,
+                                   SweepSpecError, check_map_grid, check_size, check_spec, load_spec)
 from cemg.errors import CemgError
 
 try:
@@ -337,14 +337,16 @@ def _check_against_run(spec: SweepSpec, sc, checked_rates: set) -> None:
     checked_rates.add(fs)
 
 
-def noise_seed(point: Point, channel: str, snr_db: float, seed: int) -> int:
+def noise_seed(point: Point, channel: str, snr_db: float, seed: int, measurement: str | None = None) -> int:
     """The seed of the noise of one analysis, drawn (numpy SeedSequence) from the seed index, the SNR, the
     channel name and the grid point's values, so that every point, channel and SNR gets its own noise.
     With the bare seed index every crack level would get the very same noise draw and a classifier could
     learn the draw instead of the crack. The data set's windows use the same seed, so a window row is the
-    very noisy signal its features were computed from."""
+    very noisy signal its features were computed from. ``measurement``: a measurement preset's name (its
+    chain's noise, ``snr_db`` NaN), drawn apart from the white noise's and from every other preset's."""
     snr_code = int(round(snr_db * 100)) % 2 ** 32 if math.isfinite(snr_db) else 2 ** 32 - 1
-    digest = hashlib.sha256(content_key({"point": point.values, "channel": channel}).encode()).digest()
+    doc = {"point": point.values, "channel": channel, **({"measurement": measurement} if measurement else {})}
+    digest = hashlib.sha256(content_key(doc).encode()).digest()
     words = [int.from_bytes(digest[i:i + 4], "little") for i in range(0, 16, 4)]
     return int(np.random.SeedSequence([int(seed), snr_code, *words]).generate_state(1)[0])
 
@@ -358,6 +360,7 @@ class Task:
     seed: int
     channel: str | None      # None for a window set (all channels)
     inputs: dict = field(default_factory=dict)
+    measurement: str = AWGN   # the white noise of the SNR axis, or a measurement preset's name (snr_db NaN)
 
 
 def plan_tasks(spec: SweepSpec, points: Iterable[Point]) -> list[Task]:
@@ -367,31 +370,46 @@ def plan_tasks(spec: SweepSpec, points: Iterable[Point]) -> list[Task]:
 
 
 def task_planner(spec: SweepSpec) -> Callable[[Point], list[Task]]:
-    """A function point -> its analyses and window sets (settings and code versions computed once)."""
+    """A function point -> its analyses and window sets (settings and code versions computed once): per SNR
+    of each channel's axis (:meth:`SweepSpec.snrs_for`) and seed, the chain's and the methods' tasks; then per
+    channel, measurement preset (:meth:`SweepSpec.presets_for`) and seed, one methods task on the record as
+    the preset's chain measures it (:func:`methods_task`)."""
     # once per plan: the versions come from importlib.metadata, which parsed each package's METADATA on every
     # call (5.98 ms an analysis, bench/bench_plan.py)
     code = _code_version("cemg.analysis", "cemg.study.sweep")
     windows_code = _code_version("cemg.analysis", "cemg.study.dataset")
     settings, methods_settings = spec.analysis_settings(), spec.methods_settings()
+    axes = {name: set(spec.snrs_for(name)) for name in spec.channels}
+    preset_columns = {name: preset_column(spec, name) for name in spec.channels if spec.presets_for(name)}
+    logged_checked = []
+
+    def role_of(name):
+        from cemg.analysis import registry
+
+        return registry.ChannelRole.of(name, where=f"{spec.source}: analysis.channels (with methods = true, named "
+                                                   "by role) name")
+
+    def methods_inputs(inputs, name):
+        from cemg.analysis import registry
+
+        return {**inputs, "artefact": "methods", "analysis": methods_settings,
+                "record_lengths_s": spec.record_lengths_s, "methods": registry.names(role_of(name))}
+
     def of(p: Point) -> list[Task]:
         tasks = []
         for snr in spec.snrs_db:
             # the noise-free baseline (+inf dB) is deterministic: one seed is enough
             for seed in (spec.seeds if math.isfinite(snr) else spec.seeds[:1]):
                 for name, col in spec.channels.items():
+                    if snr not in axes[name]:
+                        continue
                     inputs = {"artefact": "features", "run": p.run_key, "channel": name, "column": col,
                               "snr_db": snr, "seed": seed, "noise_seed": noise_seed(p, name, snr, seed),
                               "analysis": settings, "labels": p.labels, "code": code}
                     if spec.chain:
                         tasks.append(Task("features", p, snr, seed, name, inputs))
                     if spec.methods:   # the channel's name is its role; the registered methods are in the key
-                        from cemg.analysis import registry
-
-                        role = registry.ChannelRole.of(name, where=f"{spec.source}: analysis.channels (with methods "
-                                                                   "= true, named by role) name")
-                        m_inputs = {**inputs, "artefact": "methods", "analysis": methods_settings,
-                                    "record_lengths_s": spec.record_lengths_s, "methods": registry.names(role)}
-                        tasks.append(Task("methods", p, snr, seed, name, m_inputs))
+                        tasks.append(Task("methods", p, snr, seed, name, methods_inputs(inputs, name)))
                 if spec.dataset is not None:
                     inputs = {"artefact": "windows", "run": p.run_key, "channels": spec.channels,
                               "angle_channel": spec.angle_channel, "snr_db": snr, "seed": seed,
@@ -399,8 +417,43 @@ def task_planner(spec: SweepSpec) -> Callable[[Point], list[Task]]:
                               "dataset": {k: spec.dataset[k] for k in ("points_per_rev", "max_revolutions")},
                               "labels": p.labels, "code": windows_code}
                     tasks.append(Task("windows", p, snr, seed, None, inputs))
+        if preset_columns and not logged_checked:   # every point logs the template's variables and the spec's
+            _check_preset_columns_logged(spec, p, preset_columns)
+            logged_checked.append(True)
+        from cemg.analysis.sensors import PRESET_CHAINS
+
+        for name, col in preset_columns.items():
+            for preset in spec.presets_for(name):
+                for seed in spec.seeds:
+                    # a preset's record is the run's record through the chain: its full parameters in the key
+                    inputs = {"artefact": "features", "run": p.run_key, "channel": name, "column": col,
+                              "snr_db": math.nan, "seed": seed, "noise_seed": noise_seed(p, name, math.nan, seed, preset),
+                              "measurement": PRESET_CHAINS[preset].parameters(), "labels": p.labels, "code": code}
+                    tasks.append(Task("methods", p, math.nan, seed, name, methods_inputs(inputs, name), preset))
         return tasks
     return of
+
+
+def preset_column(spec: SweepSpec, channel: str) -> str:
+    """The logged variable the measurement presets of ``channel`` read: the channel's own for a current; the
+    acceleration ``<alias>.a_yp`` (m/s^2) of the vibration channel's FMU for an accelerometer
+    (:data:`cemg.study.sweep_spec.PRESET_QUANTITY`)."""
+    from cemg.study.channels import alias_of
+    from cemg.study.sweep_spec import PRESET_QUANTITY
+
+    col = spec.channels[channel]
+    return col if PRESET_QUANTITY.get(channel) == "current" else f"{alias_of(col)}.{ACCELERATION_VARIABLE}"
+
+
+def _check_preset_columns_logged(spec: SweepSpec, p: Point, columns: dict) -> None:
+    """Refuse, before anything runs, a preset whose variable the point's run does not log (the scenario's
+    [log] variables), in one line naming the spec, the key and the variable."""
+    logged = set(tomllib.loads(p.text).get("log", {}).get("variables", []))
+    for name, col in columns.items():
+        if col not in logged:
+            raise SweepSpecError(f"{spec.source}: noise.presets.{name} = {list(spec.presets_for(name))} read "
+                                 f"{col!r} (an accelerometer measures the acceleration, m/s^2), which the scenario "
+                                 f"{spec.scenario!r} does not log; add it to its [log] variables")
 
 
 # ------------------------------------------------------------------------------------ tasks (workers)
@@ -612,14 +665,23 @@ def analyse_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_perc
 
 
 def methods_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_percent) -> dict:
-    """One (point, channel, SNR, seed): the diagnosis methods beside LE/CD
+    """One (point, channel, SNR or measurement preset, seed): the diagnosis methods beside LE/CD
     (:func:`cemg.analysis.pipeline.analyse_methods`: TSA indicators and orders, envelope orders, MCSA for a
-    current) with the same noise seed as the chain, so on the very noisy record the chain sees; one row per
-    record length of ``record_lengths_s`` (the first T seconds of the run; None: the whole run). The noise
-    of a shorter record is drawn afresh from the same seed and scaled to the SNR of that record."""
+    current), one row per record length of ``record_lengths_s`` (the first T seconds of the run; None: the
+    whole run).
+
+    On the SNR axis (``measurement`` "awgn"): white noise with the same noise seed as the chain, so on the very
+    noisy record the chain sees; the noise of a shorter record is drawn afresh from the same seed and scaled
+    to the SNR of that record. With a measurement preset (``inputs["measurement"]``, the chain's parameters):
+    the whole run's record as the chain measures it (:func:`measured_record`), no noise added, and its first
+    T seconds; the rows carry the chain's SNR of that record both ways (``snr_as_given_db``,
+    ``snr_fluctuating_db``), ``snr_db`` NaN. Every row: ``measurement``, ``n_clipped`` (samples of the measured run the DAQ
+    clipped) and ``awgn_equivalent_*_db``, the SNR at which white noise at the run's rate would give the same
+    noise density in the record's band (the row's own SNR on the SNR axis)."""
     def write(tmp: Path):
         from cemg.analysis.pipeline import analyse_methods
         from cemg.analysis.method_record import PHASE_CURRENTS
+        from cemg.analysis.noise import snr_both_ways
         from cemg.analysis.registry import ChannelRole
         from cemg.study.channels import supply_freq_of
 
@@ -630,7 +692,12 @@ def methods_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_perc
         phases, r_s, poles = (_phases_of(run["path"], meta, inputs["column"]) if role is ChannelRole.CURRENT
                               else (None, None, None))
         variable = inputs["column"].split(".", 1)[-1]
+        x_phase = variable if variable in PHASE_CURRENTS else None
+        chain = inputs.get("measurement")
         snr = inputs["snr_db"]
+        if chain is not None:
+            m = measured_record(x, angle, fs, chain, seed=inputs["noise_seed"], phases=phases, x_phase=x_phase)
+            x, angle, fs, phases = m["values"], m["angle"], m["fs_hz"], m["phases"]
         rows = []
         for T in inputs["record_lengths_s"] or [None]:
             n = x.size if T is None else int(round(T * fs))
@@ -638,16 +705,73 @@ def methods_task(cache_root: str, stem: str, run: dict, inputs: dict, crack_perc
                 raise ValueError(f"{run['path']}: record length {T} s is longer than the logged "
                                  f"{x.size / fs:g} s (analysis.record_lengths_s)")
             cut = None if phases is None else {k: v[:n] for k, v in phases.items()}
-            rows.append(analyse_methods(x[:n], fs, angle[:n], snr_db=snr if math.isfinite(snr) else None,
-                                        seed=inputs["noise_seed"], snr_reference=a["snr_reference"],
-                                        mesh_order=order, supply_freq_hz=f_s, channel=inputs["channel"],
-                                        role=role, methods=inputs["methods"], points_per_rev=a["points_per_rev"],
-                                        phases=cut, x_phase=variable if variable in PHASE_CURRENTS else None,
-                                        r_s_ohm=r_s, poles=poles))
+            row = analyse_methods(x[:n], fs, angle[:n], snr_db=snr if math.isfinite(snr) else None,
+                                  seed=inputs["noise_seed"], snr_reference=a["snr_reference"],
+                                  mesh_order=order, supply_freq_hz=f_s, channel=inputs["channel"],
+                                  role=role, methods=inputs["methods"], points_per_rev=a["points_per_rev"],
+                                  phases=cut, x_phase=x_phase, r_s_ohm=r_s, poles=poles)
+            offset = 0.0
+            if chain is None:
+                row["measurement"], row["n_clipped"] = AWGN, 0
+            else:   # the chain's own noise on this record, against its clean part through the chain's linear part
+                both = snr_both_ways(m["reference"][:n], x[:n])
+                row["snr_as_given_db"], row["snr_fluctuating_db"] = both["as_given_db"], both["fluctuating_db"]
+                row["measurement"], row["n_clipped"] = chain["name"], int(m["n_clipped"])
+                offset = m["rate_offset_db"]
+            for ref in ("as_given", "fluctuating"):
+                row[f"awgn_equivalent_{ref}_db"] = row[f"snr_{ref}_db"] - offset
+            rows.append(row)
         _label(pd.concat(rows, ignore_index=True), inputs).to_csv(tmp, index=False)
 
     path, computed = ArtefactCache(cache_root).ensure("methods", stem, ".csv", inputs, write)
     return {"path": str(path), "computed": computed}
+
+
+def measured_record(x, angle, fs_hz: float, chain: dict, *, seed: int, phases: dict | None = None,
+                    x_phase: str | None = None) -> dict:
+    """A run's record ``x`` (sampled at ``fs_hz``) as the measurement chain ``chain`` (the parameters of a
+    :data:`cemg.analysis.sensors.PRESET_CHAINS` entry, by its name) measures it:
+    :func:`cemg.analysis.sensors.measure` with ``seed``, at the DAQ's rate. Returns a dict: ``values`` (the
+    measured record), ``reference`` (its clean part through the chain's linear part), ``n_clipped`` (samples
+    of the whole measured run the DAQ clipped, :attr:`cemg.analysis.sensors.Record.n_clipped`), ``fs_hz``,
+    ``rate_offset_db`` (``10 log10(fs_in / fs_out)``), ``angle`` (rad, the shaft angle at the measured
+    instants) and ``phases``.
+
+    The measured record's sample ``k`` lies at ``k / fs_out`` from ``x[0]`` (:attr:`Record.time_s`): the angle
+    is interpolated linearly to those instants (it is smooth and monotone: at 100 kHz the linear interpolation
+    error of a 25 Hz rotation is below 1e-9 rad), and samples past the run's last instant are dropped, so no
+    angle is extrapolated. ``phases`` (a current's stator records): each other phase current through its own
+    sensor of the same chain, its noise from ``SeedSequence(seed, spawn_key=(k + 1,))`` (k the phase's index,
+    as :func:`cemg.analysis.current_methods.noisy_phases` draws it), the channel's own phase ``x_phase`` the
+    measured ``values`` themselves; the voltages (V, the supply's, known far better than the fault's
+    sidebands) through the DAQ's linear part only (its anti-alias filter and decimation: the same instants and
+    the same filter delay as the currents)."""
+    from cemg.analysis.method_record import PHASE_CURRENTS
+    from cemg.analysis.sensors import preset_chain
+
+    c = preset_chain(chain["name"])
+    if c.parameters() != chain:
+        raise ValueError(f"measurement preset {chain['name']!r}: its parameters changed since the task was planned")
+    rec = c.measure(x, fs_hz, seed=seed)
+    fs_out = rec.fs_hz
+    t_in = np.arange(len(x)) / fs_hz
+    n = min(rec.values.size, int(math.floor(t_in[-1] * fs_out * (1 + 1e-12))) + 1)
+    t_out = np.arange(n) / fs_out
+    out = {"values": rec.values[:n], "reference": rec.reference[:n], "n_clipped": rec.n_clipped, "fs_hz": fs_out,
+           "rate_offset_db": rec.rate_offset_db, "angle": np.interp(t_out, t_in, np.asarray(angle, dtype=float)),
+           "phases": None}
+    if phases is not None:
+        measured = {}
+        for name, v in phases.items():
+            if name == x_phase:
+                measured[name] = out["values"]
+            elif name in PHASE_CURRENTS:
+                k = PHASE_CURRENTS.index(name)
+                measured[name] = c.measure(v, fs_hz, seed=np.random.SeedSequence(seed, spawn_key=(k + 1,))).values[:n]
+            else:
+                measured[name] = c.daq.resample(v, fs_hz)[:n]
+        out["phases"] = measured
+    return out
 
 
 def windows_task(cache_root: str, stem: str, run: dict, inputs: dict) -> dict:
@@ -741,7 +865,8 @@ def _client(scheduler: str | None, workers: int | None, timeout_s: float = SCHED
 
 def _stem(task: Task) -> str:
     what = task.channel if task.kind != "windows" else "windows"
-    return f"{task.point.name}_{what}_snr{task.snr_db:+g}_seed{task.seed}"
+    how = f"snr{task.snr_db:+g}" if task.measurement == AWGN else task.measurement
+    return f"{task.point.name}_{what}_{how}_seed{task.seed}"
 
 
 def _submit_args(root: str, t: Task) -> tuple:

@@ -9,8 +9,11 @@
     load = ["25lb", "50lb"]       #   gear_torque_Nm, V_ll_V, f_s_Hz
     "electrical.V_ll" = [380.0, 400.0]   # or any FMU parameter by qualified name alias.parameter
     [noise]
-    snr_db = [-10, 10]            # dB; "inf" (a string) or inf: the noise-free baseline (one seed)
+    snr_db = [-10, 10]            # dB; "inf" (a string) or inf: the noise-free baseline (one seed); or a table
+                                  #   by channel name: { vibration = [-10, 0, "inf"], current = [0, 60, "inf"] }
     seeds = 2                     # a count (0 .. n-1) or a list of distinct integers
+    presets = { current = ["LA55P_NI9234"] }   # measurement chains (cemg.analysis.sensors.PRESET_CHAINS) by
+                                  #   channel, each a methods task per point x seed (with methods = true)
     [analysis]
     channels = ["mechanical.y_p", "electrical.i_as"]   # logged variables, or a table name = variable
     angle_channel = "mechanical.theta_p"   # the averaging shaft's angle, rad (default: the scenario's [channels] angle)
@@ -50,6 +53,16 @@ CASE_AXES = ("crack_percent", "crack_start", "crack_angle_deg", "crack_path", "l
              "spall_depth_um", "spall_length_mm", "spall_position_mm", "missing_tooth", "broken_tooth",
              "pinion_runout_um", "gear_runout_um", "pitch_error_um")
 TOP_KEYS = {"sweep", "simulation", "grid", "noise", "analysis", "dataset", "output", "report"}
+NOISE_KEYS = {"snr_db", "seeds", "presets"}
+#: the ``measurement`` column of the rows of the SNR axis (white noise, :func:`cemg.analysis.noise.awgn`);
+#: a preset's rows carry the preset's name
+AWGN = "awgn"
+#: what the channel of each role must carry for a measurement preset (cemg.analysis.sensors.PresetChain.quantity)
+#: and where a preset reads it: a current sensor the current channel's own variable; an accelerometer the
+#: acceleration of the vibration channel's FMU, ``<alias>.<ACCELERATION_VARIABLE>`` (the gear pair logs its
+#: pinion's y acceleration as ``a_yp``, m/s^2), whatever the channel's own variable (a displacement ``y_p``)
+PRESET_QUANTITY = {"current": "current", "vibration": "acceleration"}
+ACCELERATION_VARIABLE = "a_yp"
 ANALYSIS_KEYS = {"channels", "vmd_K", "vmd_options", "vmd_max_iter", "require_vmd_convergence", "points_per_rev",
                  "angle_channel", "mesh_order", "snr_reference", "methods", "chain", "record_lengths_s"}
 DATASET_KEYS = {"enabled", "points_per_rev", "test_fraction", "split_seed", "max_revolutions", "split_by",
@@ -83,8 +96,10 @@ class SweepSpec:
     source: str                      # the spec file (or "<string>")
     scenario: str                    # the template: shipped name or path
     grid: dict                       # axis -> list of values (insertion order = point order)
-    snrs_db: tuple = (-10.0, 10.0)
+    snrs_db: tuple = (-10.0, 10.0)  # every channel's SNR axis, dB (the union where channel_snrs_db is given)
     seeds: tuple = (0,)
+    channel_snrs_db: dict | None = None   # channel name -> its own SNR axis (dB); None: snrs_db for every channel
+    presets: dict = field(default_factory=dict)   # channel name -> measurement preset names (PRESET_CHAINS)
     channels: dict = field(default_factory=dict)   # name -> logged variable
     K: int = 5
     vmd_options: dict | None = None  # overrides of cemg.analysis.pipeline.VMD_DEFAULTS (max_iter included)
@@ -113,11 +128,23 @@ class SweepSpec:
         """The number of grid points (simulations): the product of the axes' lengths."""
         return math.prod(len(v) for v in self.grid.values())
 
+    def snrs_for(self, channel: str) -> tuple:
+        """The SNR axis (dB, +inf: the noise-free baseline) of one channel (by its name in ``channels``)."""
+        if self.channel_snrs_db is None:
+            return tuple(self.snrs_db)
+        return tuple(self.channel_snrs_db[channel])
+
+    def presets_for(self, channel: str) -> tuple:
+        """The measurement presets (names of :data:`cemg.analysis.sensors.PRESET_CHAINS`) of one channel."""
+        return tuple(self.presets.get(channel, ()))
+
     @property
     def n_analyses(self) -> int:
-        """The analyses of the grid: points x channels x (seeds per SNR; the noise-free baseline has one)."""
-        per_point = sum(len(self.seeds) if math.isfinite(s) else 1 for s in self.snrs_db)
-        return self.n_points * len(self.channels) * per_point
+        """The analyses of the grid: points x per channel (seeds per SNR, the noise-free baseline has one;
+        plus seeds per measurement preset)."""
+        per_point = sum(sum(len(self.seeds) if math.isfinite(s) else 1 for s in self.snrs_for(c))
+                        + len(self.seeds) * len(self.presets_for(c)) for c in self.channels)
+        return self.n_points * per_point
 
     @property
     def case_axes(self) -> list[str]:
@@ -198,8 +225,9 @@ def check_spec(spec: "SweepSpec") -> None:
     _points_per_rev(spec.points_per_rev, err, "analysis.points_per_rev")
     if spec.dataset is not None:
         _points_per_rev(spec.dataset["points_per_rev"], err, "dataset.points_per_rev")
-    for v in spec.snrs_db:
-        _snr(v, err)
+    _check_snr_axes(spec, err)
+    _presets_of({c: list(v) for c, v in spec.presets.items()} or None,
+                {"channels": spec.channels, "methods": spec.methods}, err)
     vmd_options_of({"vmd_options": spec.vmd_options} if spec.vmd_options is not None else {}, err)
     _record_lengths(spec.record_lengths_s, spec.methods, err)
 
@@ -210,10 +238,11 @@ def check_size(spec: "SweepSpec", max_points: int | None = None) -> None:
     limit = MAX_POINTS if max_points is None else max_points
     n, m = spec.n_points, spec.n_analyses
     if n > limit or m > ANALYSES_PER_POINT * limit:
-        finite = sum(math.isfinite(s) for s in spec.snrs_db)
+        axes = "; ".join(f"{c}: {len(spec.snrs_for(c))} SNR(s) ({sum(math.isfinite(s) for s in spec.snrs_for(c))} "
+                         f"noisy), {len(spec.presets_for(c))} preset(s)" for c in spec.channels)
         raise SweepSpecError(
-            f"{spec.source}: the grid has {n:,} point(s) x {len(spec.channels)} channel(s) x {len(spec.snrs_db)} "
-            f"SNR(s) ({finite} noisy with {len(spec.seeds):,} seed(s) each) = {m:,} analyses, beyond the limit of "
+            f"{spec.source}: the grid has {n:,} point(s) x {len(spec.channels)} channel(s) ({axes}; "
+            f"{len(spec.seeds):,} seed(s) each noisy SNR and preset) = {m:,} analyses, beyond the limit of "
             f"{limit:,} points and {ANALYSES_PER_POINT * limit:,} analyses; cemg sweep --max-points N "
             f"(run_sweep(max_points=N)) allows N points and {ANALYSES_PER_POINT} N analyses")
 
@@ -301,8 +330,8 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     grid = _grid_of(table("grid", required=True), err)
     template = _template_channels(scenario, err)
     _check_knobs_once(grid, template, err)
-    snrs, seeds = _noise_of(table("noise", {"snr_db", "seeds"}), err)
     analysis = _analysis_of(table("analysis", ANALYSIS_KEYS, required=True), template, err)
+    noise = _noise_of(table("noise", NOISE_KEYS), analysis, err)
     sim = table("simulation")
     dataset = _dataset_of(table("dataset", DATASET_KEYS), "dataset" in doc, grid, err)
     out = table("output", {"dir"})
@@ -310,8 +339,8 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
     transfer = table("report", {"transfer"}).get("transfer", False)
     if not isinstance(transfer, bool):
         raise err("[report] transfer", f"= {transfer!r} must be true or false")
-    return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()}, snrs_db=snrs,
-                     seeds=seeds, **analysis, simulation=dict(sim), dataset=dataset, output_dir=output_dir,
+    return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()}, **noise,
+                     **analysis, simulation=dict(sim), dataset=dataset, output_dir=output_dir,
                      transfer=transfer)
 
 
@@ -379,14 +408,20 @@ def _check_knobs_once(grid: dict, channels, err) -> None:
                               f"by the axis grid.\"{axis}\"; give one of them")
 
 
-def _noise_of(noise: dict, err) -> tuple:
-    """``[noise]``: the SNRs (dB; +inf: noise-free) and the seed indices."""
-    snrs = noise.get("snr_db", [-10.0, 10.0])
-    if not isinstance(snrs, list) or not snrs:
-        raise err("noise.snr_db", "must be a non-empty list of dB values")
-    snrs = tuple(_snr(v, err) for v in snrs)
-    if len(set(snrs)) != len(snrs):
-        raise err("noise.snr_db", f"= {list(snrs)} repeats a value")
+def _noise_of(noise: dict, analysis: dict, err) -> dict:
+    """``[noise]`` as the :class:`SweepSpec` fields it sets: the SNR axes (dB; +inf: noise-free), one list
+    for every channel or a table by channel name (``channel_snrs_db``), the seed indices and the
+    measurement presets by channel (``[analysis]`` parsed first: the channels and ``methods``)."""
+    channels = analysis["channels"]
+    given = noise.get("snr_db", [-10.0, 10.0])
+    if isinstance(given, dict):
+        if set(given) != set(channels):
+            raise err("noise.snr_db", f"table has the channel(s) {sorted(given)}; it needs one SNR list for "
+                                      f"each channel of analysis.channels, {sorted(channels)}")
+        by_channel = {c: _snr_list(given[c], err, f"noise.snr_db.{c}") for c in channels}
+        snrs = tuple(sorted(set().union(*by_channel.values())))
+    else:
+        by_channel, snrs = None, _snr_list(given, err, "noise.snr_db")
     seeds = noise.get("seeds", 1)
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         if seeds < 1:
@@ -397,7 +432,77 @@ def _noise_of(noise: dict, err) -> tuple:
         seeds = tuple(seeds)
     else:
         raise err("noise.seeds", f"= {seeds!r} must be a count >= 1 or a non-empty list of distinct integers >= 0")
-    return snrs, seeds
+    presets = _presets_of(noise.get("presets"), analysis, err)
+    return {"snrs_db": snrs, "channel_snrs_db": by_channel, "seeds": seeds, "presets": presets}
+
+
+def _snr_list(values, err, key: str) -> tuple:
+    """One SNR axis: a non-empty list of distinct dB values (or "inf")."""
+    if not isinstance(values, list) or not values:
+        raise err(key, f"= {values!r} must be a non-empty list of dB values (or a table of such lists by "
+                       "channel name)")
+    snrs = tuple(_snr(v, lambda _, msg: err(key, msg)) for v in values)
+    if len(set(snrs)) != len(snrs):
+        raise err(key, f"= {list(values)} repeats a value")
+    return snrs
+
+
+def _presets_of(presets, analysis: dict, err) -> dict:
+    """``[noise] presets``: channel name -> the names of its measurement chains
+    (:data:`cemg.analysis.sensors.PRESET_CHAINS`), each chain's quantity that of the channel's role
+    (:data:`PRESET_QUANTITY`); only with ``methods = true`` (a preset's rows are methods rows)."""
+    from cemg.analysis.sensors import PRESET_CHAINS
+
+    if presets is None:
+        return {}
+    channels = analysis["channels"]
+    if not isinstance(presets, dict) or not presets:
+        raise err("noise.presets", f"= {presets!r} must be a table channel name = [preset names], channels "
+                                   f"{sorted(channels)}, presets {sorted(PRESET_CHAINS)}")
+    if not analysis["methods"]:
+        raise err("noise.presets", "needs analysis.methods = true (a measurement preset's record goes to the "
+                                   "diagnosis methods, not to the VMD chain)")
+    out = {}
+    for channel, names in presets.items():
+        key = f"noise.presets.{channel}"
+        if channel not in channels:
+            raise err(key, f"names no channel of analysis.channels; allowed {sorted(channels)}")
+        quantity = PRESET_QUANTITY.get(channel)
+        allowed = sorted(n for n, c in PRESET_CHAINS.items() if c.quantity == quantity)
+        if not isinstance(names, list) or not names or len(set(map(repr, names))) != len(names):
+            raise err(key, f"= {names!r} must be a non-empty list of distinct preset names; allowed {allowed}")
+        for name in names:
+            if name not in PRESET_CHAINS:
+                raise err(key, f"has {name!r}, no measurement preset; allowed {allowed}")
+            if PRESET_CHAINS[name].quantity != quantity:
+                what = f"the {channel} channel carries no {PRESET_CHAINS[name].quantity}" if quantity is None else \
+                    f"the {channel} channel is measured as {quantity}"
+                raise err(key, f"has {name!r}, a chain that measures {PRESET_CHAINS[name].quantity}, but {what}; "
+                               f"allowed {allowed}")
+        out[channel] = tuple(names)
+    return out
+
+
+def _check_snr_axes(spec: "SweepSpec", err) -> None:
+    """Every SNR of every channel's axis in range, and ``snrs_db`` the union of the per-channel axes (a
+    spec changed in code must change both, or the sweep would run axes the spec no longer states)."""
+    for v in spec.snrs_db:
+        _snr(v, err)
+    if spec.channel_snrs_db is None:
+        return
+    if spec.dataset is not None:
+        raise err("noise.snr_db", "is a table by channel, and [dataset] needs one SNR axis for all its channels "
+                                  "(a window row holds every channel at one SNR); give one list, or no [dataset]")
+    if set(spec.channel_snrs_db) != set(spec.channels):
+        raise err("noise.snr_db", f"table has the channel(s) {sorted(spec.channel_snrs_db)}; it needs one SNR "
+                                  f"list for each channel of analysis.channels, {sorted(spec.channels)}")
+    for c, snrs in spec.channel_snrs_db.items():
+        for v in snrs:
+            _snr(v, lambda _, msg: err(f"noise.snr_db.{c}", msg))
+    union = set().union(*map(set, spec.channel_snrs_db.values()))
+    if union != set(spec.snrs_db):
+        raise err("noise.snr_db", f"= {list(spec.snrs_db)} is not the union of the per-channel SNR axes "
+                                  f"{spec.channel_snrs_db}; change channel_snrs_db with it")
 
 
 def _analysis_of(ana: dict, template, err) -> dict:

@@ -33,6 +33,7 @@ COLUMN_UNITS = {
     "signal": "", "channel": "", "seed": "", "noise_seed": "", "run_key": "", "mode": "",
     # noise (cemg.analysis.noise)
     "snr_db": "dB", "snr_power": "", "snr_reference": "", "snr_as_given_db": "dB", "snr_fluctuating_db": "dB",
+    "measurement": "", "n_clipped": "1",   # the measurement axis: "awgn" or a preset (cemg.analysis.sensors)
     # the chain (cemg.analysis.pipeline.analyse_signal; units as its module docstring states them)
     "centre_freq_hz": "Hz", "le_per_rev": "1/rev", "le_per_s": "1/s", "le_min_tsep": "samples",
     "le_mean_period": "samples", "le_min_tsep_capped": "", "cd": "1", "rms": SIGNAL, "kurtosis": "1",
