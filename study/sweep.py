@@ -30,7 +30,8 @@ Cache keys (everything that determines an artefact, docs/sweeps.md):
 * an analysis: its run's key, the channel, SNR, seed and noise seed, the analysis settings and the
   analysis code;
 * a methods row set (``[analysis] methods = true``): the same, with the methods' settings (no VMD setting)
-  and the record lengths;
+  and the record lengths; a measurement preset's (``[noise] presets``): the variable it reads and the
+  preset's full parameters (:meth:`cemg.analysis.sensors.PresetChain.parameters`) in place of the SNR;
 * a window set: its run's key, the channels, SNR, seed, noise seeds, the data-set settings and the code.
 """
 from __future__ import annotations
@@ -447,13 +448,25 @@ def preset_column(spec: SweepSpec, channel: str) -> str:
 
 def _check_preset_columns_logged(spec: SweepSpec, p: Point, columns: dict) -> None:
     """Refuse, before anything runs, a preset whose variable the point's run does not log (the scenario's
-    [log] variables), in one line naming the spec, the key and the variable."""
-    logged = set(tomllib.loads(p.text).get("log", {}).get("variables", []))
+    [log] variables) or whose DAQ cannot sample the run's rate (the master logs every communication step,
+    ``1 / step_s``), in one line naming the spec, the key and the variable or the rates."""
+    from cemg.analysis.sensors import PRESET_CHAINS
+
+    doc = tomllib.loads(p.text)
+    logged = set(doc.get("log", {}).get("variables", []))
+    step = doc.get("simulation", {}).get("step_s")
     for name, col in columns.items():
+        key = f"noise.presets.{name} = {list(spec.presets_for(name))}"
         if col not in logged:
-            raise SweepSpecError(f"{spec.source}: noise.presets.{name} = {list(spec.presets_for(name))} read "
-                                 f"{col!r} (an accelerometer measures the acceleration, m/s^2), which the scenario "
-                                 f"{spec.scenario!r} does not log; add it to its [log] variables")
+            raise SweepSpecError(f"{spec.source}: {key} read {col!r} (an accelerometer measures the acceleration, "
+                                 f"m/s^2), which the scenario {spec.scenario!r} does not log; add it to its [log] "
+                                 "variables")
+        for preset in spec.presets_for(name) if isinstance(step, (int, float)) and step > 0 else ():
+            try:
+                PRESET_CHAINS[preset].daq.rate_ratio(1.0 / step)
+            except ValueError as exc:
+                raise SweepSpecError(f"{spec.source}: {key}: {preset!r} cannot measure the run's record "
+                                     f"([simulation] step_s = {step:g} s): {exc}") from None
 
 
 # ------------------------------------------------------------------------------------ tasks (workers)

@@ -11,7 +11,7 @@ import pytest
 
 from cemg.analysis.noise import snr_both_ways
 from cemg.analysis.pipeline import analyse_methods
-from cemg.analysis.sensors import LA_55_P, NI_9234, PCB_352C33, PRESET_CHAINS, measure
+from cemg.analysis.sensors import LA_55_P, NI_9234, PRESET_CHAINS, measure, preset_chain
 from cemg.study.cache import ArtefactCache
 from cemg.study.sweep import _phases_of, _record_of, measured_record, noise_seed, plan_points, plan_tasks, run_sweep
 from cemg.study.sweep_spec import SweepSpecError, check_size, check_spec, parse_spec
@@ -141,6 +141,28 @@ def test_a_preset_that_reads_an_unlogged_variable_is_refused_before_anything_run
     with pytest.raises(SweepSpecError, match=r"m.toml: noise.presets.vibration = \['PCB352C33_NI9234'\] read "
                                              r"'mechanical.a_yp' .*does not log; add it to its \[log\] variables"):
         plan_tasks(spec, [point])
+
+
+def test_a_preset_whose_daq_cannot_sample_the_run_is_refused_before_anything_runs(tmp_path, gear_fmu, motor_fmu):
+    """The NI 9215 has no anti-alias filter: it can only take every n-th sample of the run, not 100 kHz of a
+    run logged at 30 kHz."""
+    doc = doc_of({"snr_db": ["inf"], "presets": {"current": ["LA55P_NI9215"]}}, grid={"electrical.V_ll": [400.0]})
+    doc["simulation"]["step_s"] = 1 / 30e3
+    spec = parse_spec(doc, "m.toml")
+    with pytest.raises(SweepSpecError, match=r"m.toml: noise.presets.current = \['LA55P_NI9215'\]: 'LA55P_NI9215' "
+                                             r"cannot measure the run's record \(\[simulation\] step_s = 3.33333e-05 s\)"):
+        plan_tasks(spec, plan_points(spec, ArtefactCache(tmp_path)))
+
+
+def test_a_preset_name_is_looked_up_in_one_registry():
+    x = np.sin(2 * np.pi * 50 * np.arange(20_000) / 100e3)
+    chain = preset_chain("LA55P_NI9234")
+    np.testing.assert_array_equal(chain.measure(x, 100e3, seed=3).values, measure(x, 100e3, LA_55_P, NI_9234, seed=3).values)
+    assert chain.quantity == "current" and preset_chain("PCB352C33_ideal").quantity == "acceleration"
+    assert chain.parameters()["daq"]["anti_alias"]["stopband_attenuation_db"] == 100.0
+    with pytest.raises(ValueError, match=r"measurement preset 'LA55P'; allowed \['LA55P_NI9215', 'LA55P_NI9234', "
+                                         r"'LA55P_ideal', 'PCB352C33_NI9215', 'PCB352C33_NI9234', 'PCB352C33_ideal'\]"):
+        preset_chain("LA55P")
 
 
 SPEC = """
