@@ -143,8 +143,8 @@ def fault_detectability_map(methods: pd.DataFrame, *, threshold: float = AUC_DET
     """The v2 map (module docstring): one row per channel x cell x fault type x method, plus ``any`` and
     ``any_bonferroni``. Columns: ``channel``, ``method``, ``fault_type``, the CELL, ``load``, the SNR both ways,
     ``smallest_detected`` (text, ``"none"``), ``smallest_size`` (in ``fault_size_unit``; NaN: none),
-    ``largest_size``, ``n_sizes``, ``auc_smallest_size``, ``auc_largest_size`` (the best method's for the
-    best-of rows), ``n_healthy``, ``n_faulty`` (the most records of one size), ``auc_threshold`` (the rule's AUC:
+    ``min_size`` and ``max_size`` (the sizes run), ``n_sizes``, ``auc_min_size``, ``auc_max_size`` (the AUC at
+    those sizes; the best method's for the best-of rows), ``n_healthy``, ``n_faulty`` (the most records of one size), ``auc_threshold`` (the rule's AUC:
     ``threshold``, or ``a_k`` for ``any_bonferroni``), ``chance_rate`` (P(a method with no effect reaches the
     row's rule) per size: exact for one method, the Bonferroni bound for ``any``, at most the single rate for
     ``any_bonferroni``)."""
@@ -155,12 +155,12 @@ def fault_detectability_map(methods: pd.DataFrame, *, threshold: float = AUC_DET
         # the best-of rows: the counts of the fault type's largest samples
         n_h, n_f = int(n_hs.max(initial=0)), int(n_fs.max(initial=0))
         single = auc_chance_rate(threshold, n_h, n_f) if n_h and n_f else np.nan
-        common = dict(labels, largest_size=sizes[-1], n_sizes=len(sizes), n_healthy=n_h, n_faulty=n_f)
+        common = dict(labels, min_size=sizes[0], max_size=sizes[-1], n_sizes=len(sizes), n_healthy=n_h, n_faulty=n_f)
 
         def row(method, a, rule, chance, **counts):
             hit = [s for s, v in zip(sizes, a) if np.isfinite(v) and v >= rule]
             return dict(common, method=method, smallest_size=min(hit) if hit else np.nan,
-                        auc_smallest_size=a[0], auc_largest_size=a[-1], auc_threshold=rule, chance_rate=chance,
+                        auc_min_size=a[0], auc_max_size=a[-1], auc_threshold=rule, chance_rate=chance,
                         **counts)
         for j, name in enumerate(names):   # a method's own counts (fewer where its feature is NaN)
             nh, nf = int(n_hs[j].max()), int(n_fs[j].max())

@@ -23,7 +23,7 @@ def names(channel):
 
 def synthetic(points, *, snrs=(-10.0, 10.0, np.inf), seeds=6, records=(4.0, 8.0), effect=None, rng=0):
     """Methods rows: ``points`` = [(conditions dict, fault_type, size, unit)], per channel, SNR, seed and record
-    length; each method's feature is N(0, 1) noise (none when noise-free) plus ``effect(method, point, snr)``."""
+    length; each method's feature is N(0, 1) noise (none when noise-free) plus ``effect(method, (conditions, fault_type, size, channel), snr)``."""
     r = np.random.default_rng(rng)
     effect = effect or (lambda name, point, snr: 0.0)
     rows = []
@@ -37,7 +37,7 @@ def synthetic(points, *, snrs=(-10.0, 10.0, np.inf), seeds=6, records=(4.0, 8.0)
                                    snr_fluctuating_db=snr, fault_type=ftype, fault_size=size, fault_size_unit=unit,
                                    crack_percent=size if ftype.startswith("crack") else 0.0)
                         noise = np.zeros(len(names(channel))) if snr == np.inf else r.normal(size=len(names(channel)))
-                        row.update({name: noise[k] + effect(name, (cond, ftype, size), snr)
+                        row.update({name: noise[k] + effect(name, (cond, ftype, size, channel), snr)
                                     for k, name in enumerate(names(channel))})
                         rows.append(row)
     return pd.DataFrame(rows)
@@ -45,7 +45,7 @@ def synthetic(points, *, snrs=(-10.0, 10.0, np.inf), seeds=6, records=(4.0, 8.0)
 
 def crack_effect(name, point, snr):
     """Stronger with the crack, the SNR and the method (a few methods see nothing)."""
-    _, _, size = point
+    _, _, size, _ = point
     strength = {"tsa_kurtosis": 0.08, "env_order_1": 0.04, "mcsa_sideband_db": 0.02, "tsa_order_1": -0.05}
     return strength.get(name, 0.0) * size * (1.0 if snr == np.inf else 10 ** (snr / 40))
 
@@ -86,7 +86,7 @@ def test_each_fault_is_scored_against_the_healthy_records_of_its_own_cell():
               ({}, "mixed", 1.0, "um")]
 
     def effect(name, point, snr):
-        cond, ftype, size = point
+        cond, ftype, size, _ = point
         shift = 5.0 if cond.get("supply") == "vf_drive" else 0.0
         return shift + (4.0 * (size >= 25) if name == "tsa_kurtosis" and ftype == "pinion_runout" else 0.0)
     fmap = fm.fault_detectability_map(synthetic(points, snrs=(0.0,), seeds=10, records=(8.0,), effect=effect))

@@ -1,0 +1,302 @@
+"""The report over fault types (docs/detectability_map.md, "The map over fault types (v2)"), from the v2 map
+(:func:`cemg.study.fault_map.fault_detectability_map`): per fault type, the lowest SNR at which each channel
+detects the fault's largest and smallest size at the base condition, whether the current matches the
+vibration (within 10 dB), how that answer moves with each condition varied alone, and, where the current never
+detects, whether its features move at all noise-free (noise-limited) or not (physically absent from them).
+
+Rules (the v1 report's, :mod:`cemg.study.map_report`): "detected from an SNR" means detected at that SNR and at
+every higher one, noise-free included (``lowest_snr``); SNRs are the white-noise axis (``measurement = "awgn"``)
+in the map's convention (``snr_reference``, the fluctuating part for the shipped maps) and, beside it, the
+mean SNR of the same noise as given (``snr_as_given_db``). "Matches" means the current's lowest SNR is at most
+``MATCH_DB`` = 10 dB above the vibration's (the issue's margin).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cemg.study.fault_map import ANY, ANY_CORRECTED, CONDITIONS, fault_order
+
+MATCH_DB = 10.0
+AWGN = "awgn"
+#: the base condition: the default scenario's direct-on-line supply (400 V, 50 Hz, 4 poles: 25 Hz synchronous
+#: pinion speed, study/scenarios/default.toml) and the GearPair's default sliding friction coefficient 0.06
+#: (fmu/common/gear_pair.h, after Vaishya & Singh 2001), measured through white noise
+BASE = {"supply": "dol", "speed_Hz": 25.0, "friction_mu": 0.06, "measurement": AWGN}
+FACTOR_WORDS = {"supply": "supply", "speed_Hz": "pinion speed (Hz)", "friction_mu": "friction mu",
+                "gear_torque_Nm": "gear torque (N.m)", "record_s": "record (s)", "measurement": "sensor preset"}
+
+
+def base_condition(fmap: pd.DataFrame, base: dict | None = None) -> dict:
+    """The base condition over every CONDITION: ``BASE`` updated with ``base``; the load (``gear_torque_Nm``)
+    defaults to the one with the most map rows (the grid's centre of the one-factor variations; ties: the
+    largest) and the record to the longest. A value the map does not hold is an error naming the key and the
+    values it holds."""
+    b = {**BASE, **(base or {})}
+    if "gear_torque_Nm" not in b:
+        counts = fmap.groupby("gear_torque_Nm").size()
+        b["gear_torque_Nm"] = float(counts[counts == counts.max()].index.max())
+    b.setdefault("record_s", float(fmap["record_s"].max()))
+    for key in CONDITIONS:
+        held = sorted(fmap[key].unique(), key=str)
+        if not any(_same(v, b[key]) for v in held):
+            raise ValueError(f"fault map report: the base condition's {key} = {b[key]!r} is not in the map "
+                             f"(it holds {', '.join(map(str, held))}); pass base={{'{key}': ...}}")
+    return b
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    return bool(np.isclose(float(a), float(b), rtol=1e-9, atol=1e-12))
+
+
+def at(fmap: pd.DataFrame, cond: dict) -> pd.DataFrame:
+    """The rows whose conditions equal ``cond`` (the keys it gives)."""
+    keep = np.ones(len(fmap), bool)
+    for key, value in cond.items():
+        col = fmap[key]
+        if isinstance(value, str) or col.dtype == object or pd.api.types.is_string_dtype(col):
+            keep &= (col == value).to_numpy(bool)
+        else:
+            keep &= np.isclose(col.to_numpy(float), float(value), rtol=1e-9, atol=1e-12)
+    return fmap[keep]
+
+
+def lowest_snr(rows: pd.DataFrame, size: float):
+    """Of one channel x method x condition's white-noise rows: the lowest finite SNR at which a size <= ``size``
+    is detected there and at every higher SNR (noise-free included), as ``(snr_db, snr_as_given_db)``; None
+    when no finite SNR is."""
+    r = rows[rows["measurement"] == AWGN].sort_values("snr_db")
+    best = None
+    for s, given, v in zip(r["snr_db"][::-1], r["snr_as_given_db"][::-1], r["smallest_size"][::-1]):
+        if not (np.isfinite(v) and v <= size):
+            break
+        if np.isfinite(s):
+            best = (float(s), float(given))
+    return best
+
+
+def _snr_words(found, reference: str) -> str:
+    if found is None:
+        return "never"
+    return f"{found[0]:+g} dB ({reference.replace('_', ' ')}; {found[1]:+.1f} dB as given)"
+
+
+def _size_words(size: float, unit: str) -> str:
+    return "the tooth" if unit == "tooth" else f"{size:g} {unit}"
+
+
+def best_single(rows: pd.DataFrame, size: float):
+    """The single method detecting ``size`` from the lowest SNR (registry order on ties): (name, found)."""
+    best = (None, None)
+    for name, g in rows[~rows["method"].isin([ANY, ANY_CORRECTED])].groupby("method", sort=False):
+        found = lowest_snr(g, size)
+        if found is not None and (best[1] is None or found[0] < best[1][0]):
+            best = (name, found)
+    return best
+
+
+def noise_free_auc(rows: pd.DataFrame, size_column: str = "auc_max_size") -> tuple:
+    """The best single method's noise-free AUC at the largest size (1: the feature moves the expected way,
+    0.5: it does not move, 0: it moves the other way): (AUC, method)."""
+    free = rows[(rows["measurement"] == AWGN) & (rows["snr_db"] == np.inf)
+                & ~rows["method"].isin([ANY, ANY_CORRECTED])].dropna(subset=[size_column])
+    if free.empty:
+        return np.nan, None
+    top = free.loc[free[size_column].idxmax()]
+    return float(top[size_column]), str(top["method"])
+
+
+def _answer(rows: pd.DataFrame, size: float) -> dict:
+    """Per channel at one condition: the best of the methods' (plain and corrected) and the best single
+    method's lowest SNR for ``size``."""
+    out = {}
+    for ch, g in rows.groupby("channel"):
+        name, single = best_single(g, size)
+        out[ch] = dict(any=lowest_snr(g[g["method"] == ANY], size),
+                       corrected=lowest_snr(g[g["method"] == ANY_CORRECTED], size), method=name, single=single)
+    return out
+
+
+def _verdict(ans: dict) -> tuple[str, bool | None]:
+    v, c = ans.get("vibration", {}).get("any"), ans.get("current", {}).get("any")
+    if c is None and v is None:
+        return "neither channel detects it", None
+    if c is None:
+        return "the current never detects it", False
+    if v is None:
+        return "the current detects it and the vibration never does", True
+    gap = c[0] - v[0]
+    ok = gap <= MATCH_DB
+    need = f"{gap:g} dB more SNR than" if gap > 0 else "the same SNR as" if gap == 0 else f"{-gap:g} dB less SNR than"
+    return f"the current needs {need} the vibration: {'matches' if ok else 'does not match'} within {MATCH_DB:g} dB", ok
+
+
+def fault_section(fmap: pd.DataFrame, fault_type: str, base: dict, *, figure: Path | None = None,
+                  out: Path | None = None) -> list:
+    """The markdown lines of one fault type (module docstring)."""
+    d = fmap[fmap["fault_type"] == fault_type]
+    unit = d["fault_size_unit"].iloc[0]
+    ref = d["snr_reference"].iloc[0]
+    large = float(d["max_size"].max())
+    where = {k: base[k] for k in ("supply", "speed_Hz", "friction_mu", "measurement")}
+    lines = [f"### {fault_type.replace('_', ' ')}", "",
+             f"Base condition: {base['supply']}, pinion speed {base['speed_Hz']:g} Hz, friction mu = "
+             f"{base['friction_mu']:g}, white noise; the lowest SNR from which each channel detects the fault "
+             f"(best of the methods; in brackets corrected for their number; the best single method named):", "",
+             "| load | record | size | vibration | current | best current method | current against vibration |",
+             "|---|---|---|---|---|---|---|"]
+    never = []
+    for (torque, load, T), rows in at(d, where).groupby(["gear_torque_Nm", "load", "record_s"]):
+        for size in dict.fromkeys([float(rows["min_size"].min()), float(rows["max_size"].max())]):
+            ans = _answer(rows, size)
+            verdict, _ = _verdict(ans)
+            cells = []
+            for ch in ("vibration", "current"):
+                a = ans.get(ch, {})
+                cells.append(f"{_snr_words(a.get('any'), ref)} [{_snr_words(a.get('corrected'), ref)}]")
+            cur = ans.get("current", {})
+            cells.append(f"{cur.get('method') or '-'}: {_snr_words(cur.get('single'), ref)}")
+            lines.append(f"| {load} | {T:g} s | {_size_words(size, unit)} | " + " | ".join(cells) + f" | {verdict} |")
+        if _answer(rows, large).get("current", {}).get("any") is None:
+            auc, name = noise_free_auc(rows[rows["channel"] == "current"])
+            never.append((load, T, auc, name))
+    lines.append("")
+    for load, T, auc, name in never:
+        lines.append(f"* {load}, {T:g} s: the current never detects {_size_words(large, unit)} at a finite SNR; "
+                     + _why(auc, name))
+    if never:
+        lines.append("")
+    lines += variations(d, base, large, unit, ref)
+    if figure is not None:
+        lines += [f"![{fault_type}]({figure.relative_to(out).as_posix() if out else figure})", ""]
+    return lines
+
+
+def _why(auc: float, name: str | None) -> str:
+    if not np.isfinite(auc):
+        return "no noise-free record to tell why."
+    if auc == 1.0:
+        return (f"noise-free its best method ({name}) moves the expected way (AUC 1): the signature is there, "
+                "below the noise (noise-limited).")
+    return (f"noise-free even its best method ({name}) reaches AUC {auc:g} (0.5: the feature does not move): the "
+            "signature is physically absent from the current's features at this condition.")
+
+
+def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) -> list:
+    """How the answer for ``size`` moves with each condition varied alone around ``base`` (the other
+    conditions at the base): per factor and value, each channel's lowest SNR (white noise) or, for a sensor
+    preset, whether it detects and the preset's SNR both ways."""
+    lines = []
+    for factor in CONDITIONS:
+        others = {k: base[k] for k in CONDITIONS if k != factor}
+        rows = at(d, others)
+        values = sorted(rows[factor].unique(), key=lambda v: (isinstance(v, str), v))
+        if len(values) < 2:
+            continue
+        lines += [f"Varying the {FACTOR_WORDS[factor]} alone ({_size_words(size, unit)}; other conditions at the "
+                  "base):", ""]
+        if factor == "measurement":
+            lines += ["| preset | SNR (fluctuating; as given) | vibration detects | current detects |", "|---|---|---|---|"]
+            for value in values:
+                g = rows[rows["measurement"] == value]
+                if value == AWGN:
+                    continue
+                cells = []
+                for ch in ("vibration", "current"):
+                    a = g[(g["channel"] == ch) & (g["method"] == ANY)]
+                    hit = a["smallest_size"].dropna()
+                    cells.append(f"{_size_words(hit.min(), unit) if len(hit) else 'nothing'}")
+                snr = g[g["method"] == ANY].groupby("channel")[["snr_fluctuating_db", "snr_as_given_db"]].mean()
+                snr_txt = "; ".join(f"{ch} {r.snr_fluctuating_db:+.1f} / {r.snr_as_given_db:+.1f} dB"
+                                    for ch, r in snr.iloc[::-1].iterrows())
+                lines.append(f"| {value} | {snr_txt} | " + " | ".join(cells) + " |")
+        else:
+            lines += [f"| {FACTOR_WORDS[factor]} | vibration from | current from | current against vibration |",
+                      "|---|---|---|---|"]
+            for value in values:
+                ans = _answer(at(rows, {factor: value}), size)
+                verdict, _ = _verdict(ans)
+                lines.append(f"| {value:g} |" if not isinstance(value, str) else f"| {value} |")
+                lines[-1] += (f" {_snr_words(ans.get('vibration', {}).get('any'), ref)} | "
+                              f"{_snr_words(ans.get('current', {}).get('any'), ref)} | {verdict} |")
+        lines.append("")
+    return lines
+
+
+def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Path:
+    """Smallest size detected, one panel per channel x load at the base condition and the base record: rows =
+    methods (then any, any_bonferroni), columns = the white-noise SNR."""
+    from cemg.study.report_figures import _plt
+
+    plt = _plt()
+    d = at(fmap[(fmap["fault_type"] == fault_type) & (fmap["measurement"] == AWGN)],
+           {k: base[k] for k in ("supply", "speed_Hz", "friction_mu", "record_s")})
+    channels = sorted(d["channel"].unique(), reverse=True)    # vibration first
+    loads = list(dict.fromkeys(d.sort_values("gear_torque_Nm")["load"]))
+    unit = d["fault_size_unit"].iloc[0]
+    top = float(d["max_size"].max())
+    fig, axes = plt.subplots(len(channels), len(loads), figsize=(3.3 * len(loads), 0.3 * 19 * len(channels) + 1),
+                             squeeze=False)
+    cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
+    for i, ch in enumerate(channels):
+        for j, load in enumerate(loads):
+            g = d[(d["channel"] == ch) & (d["load"] == load)]
+            snrs = sorted(g["snr_db"].unique())
+            meths = list(dict.fromkeys(g["method"]))
+            grid = g.pivot_table(index="method", columns="snr_db", values="smallest_size", aggfunc="first",
+                                 dropna=False).reindex(index=meths, columns=snrs).to_numpy(float)
+            ax = axes[i][j]
+            ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=top, aspect="auto")
+            for (r, c), v in np.ndenumerate(grid):
+                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6)
+            ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
+            ax.set_yticks(range(len(meths)), meths if j == 0 else [""] * len(meths), fontsize=6)
+            ax.set_title(f"{ch}, {load}", fontsize=8)
+            ax.set_xlabel(f"SNR, dB ({g['snr_reference'].iloc[0].replace('_', ' ')})", fontsize=7)
+    fig.suptitle(f"{fault_type.replace('_', ' ')}: smallest size detected ({unit}), {base['supply']}, "
+                 f"{base['speed_Hz']:g} Hz, mu {base['friction_mu']:g}, record {base['record_s']:g} s "
+                 "('-': none)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def chance_lines(fmap: pd.DataFrame) -> list:
+    """The expected number of chance detections over the map, and what the best-of rows' rules cost."""
+    from cemg.study.fault_map import expected_chance_detections
+
+    n, expected = expected_chance_detections(fmap)
+    best = fmap[(fmap["method"] == ANY_CORRECTED) & (fmap["snr_db"] != np.inf)].dropna(subset=["auc_threshold"])
+    a_k = ", ".join(f"{a:.3g} for the {ch}'s {n} methods on {int(h)} against {int(f)} records" for (ch, a, h, f), n in
+                    best.groupby(["channel", "auc_threshold", "n_healthy", "n_faulty"], sort=True)
+                    .apply(lambda g: _n_methods(fmap, g.name[0]), include_groups=False).items())
+    return [f"Among the map's {n} noisy single-method (cell, fault type, size) tests, chance alone is expected to "
+            f"make about {expected:.1f} detections (the sum of the tests' exact rates of reaching AUC >= 0.9 with "
+            "no effect). The best of a channel's methods (`any`) is bounded by that many times one method's rate; "
+            f"the corrected best (`any_bonferroni`) asks AUC >= a_k instead: {a_k or 'no noisy cell'}.", ""]
+
+
+def _n_methods(fmap: pd.DataFrame, channel: str) -> int:
+    return int(fmap.loc[(fmap["channel"] == channel) & ~fmap["method"].isin([ANY, ANY_CORRECTED]), "method"].nunique())
+
+
+def fault_map_sections(fmap: pd.DataFrame, out: Path, *, base: dict | None = None,
+                       figures: bool = True) -> tuple[list, dict]:
+    """The report's part over fault types: the chance count, then one section per fault type with its heat map
+    (written into ``out / "figures"`` unless ``figures`` is False). Returns (markdown lines, {fault type: figure
+    path})."""
+    out = Path(out)
+    b = base_condition(fmap, base)
+    lines = ["## The map over fault types", "", *chance_lines(fmap)]
+    paths = {}
+    for ftype in fault_order(fmap["fault_type"].unique()):
+        if figures:
+            (out / "figures").mkdir(parents=True, exist_ok=True)
+            paths[ftype] = heat_map(fmap, ftype, b, out / "figures" / f"fault_{ftype}.png")
+        lines += fault_section(fmap, ftype, b, figure=paths.get(ftype), out=out)
+    return lines, paths
