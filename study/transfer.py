@@ -12,9 +12,12 @@ phase current ``i_a = Re(i_s)`` (no zero sequence) carries lines at ``f_s + f`` 
 ``|U G(w)| / 2`` and at ``f_s - f`` of ``|U G(-w)| / 2``, against the fundamental ``|i_dq|``: dBc.
 
 Paths. A path is switched off by a GearPairL parameter in a second linearisation (``mu = 0``: no sliding
-friction; ``K_t`` x 100: a rigid motor-pinion shaft). A crack's own excitation is inside the GearPair and no
-input reaches it: :func:`crack_lines` reads its sidebands from a time-domain run and turns each into the
-gear-shaft torque line the linear model says gives it, with the friction on and off.
+friction; ``K_t`` x 100: a rigid motor-pinion shaft). A fault's own excitation (a crack's stiffness loss, or a
+spall's, pitch error's, missing tooth's or runout's transmission error, docs/faults.md) is inside the GearPair
+and no input reaches it: :func:`crack_lines` reads its sidebands from a time-domain run and turns each into the
+gear-shaft torque line the linear model says gives it, with the friction on and off. A fault repeats once per
+revolution of the body that carries it: the pinion (tooth 0's faults, the pinion's runout) at ``f_p``, the gear
+(its runout) at ``f_g = f_p Z_p / Z_g``; a case with faults on both reads the pinion's line.
 """
 from __future__ import annotations
 
@@ -257,15 +260,34 @@ def decomposition(case: Case, f_hz: float = 25.0, ripple: float = 0.01, paths: d
 
 @dataclass(frozen=True)
 class CrackLines:
-    """A crack's current sidebands at ``f_s -+ f_p`` (dBc) in a time-domain run, ``f_p_hz`` (Hz) the pinion's
+    """A fault's current sidebands at ``f_s -+ f`` (dBc) in a time-domain run, ``f_p_hz`` (Hz) the pinion's
     mean rotation frequency, and the torque line on the gear shaft (N.m) that the linear model says would give
-    each of them (``equivalent_lower_Nm``, ``equivalent_upper_Nm``): equal when the crack acts on the motor as
-    one torque line through the drivetrain."""
+    each of them (``equivalent_lower_Nm``, ``equivalent_upper_Nm``): equal when the fault acts on the motor as
+    one torque line through the drivetrain. ``f_hz`` (Hz): the fault's line, ``f_p`` (a pinion fault) or
+    ``f_g`` (the gear's runout)."""
     f_p_hz: float
     lower_dbc: float
     upper_dbc: float
     equivalent_lower_Nm: float
     equivalent_upper_Nm: float
+    f_hz: float | None = None
+
+
+#: the Case fields of the transmission-error faults (docs/faults.md), in the decomposition's words
+TE_FAULTS = {"spall_depth_um": "spall", "pitch_error_um": "pitch error", "missing_tooth": "missing tooth",
+             "broken_tooth": "broken tooth", "pinion_runout_um": "pinion runout", "gear_runout_um": "gear runout"}
+BODIES = ("pinion", "gear")
+
+
+def faults_of(case: Case) -> list[str]:
+    """The faults a case holds, in words (``"crack"`` first, then TE_FAULTS); empty for a healthy case."""
+    return (["crack"] if case.crack_percent > 0 else []) + [w for f, w in TE_FAULTS.items() if getattr(case, f)]
+
+
+def fault_body(case: Case) -> str:
+    """The body whose revolution the case's fault line follows (module docstring): ``"gear"`` for a gear
+    runout alone, else ``"pinion"``."""
+    return "gear" if faults_of(case) == ["gear runout"] else "pinion"
 
 
 def _window_line(x: np.ndarray, t: np.ndarray, f_hz: float) -> complex:
@@ -282,31 +304,42 @@ def _blackman_harris(n: int) -> np.ndarray:
     return blackmanharris(n, sym=False)
 
 
-def crack_lines(case: Case, lin: LinearDrive, *, gear: dict | None = None, duration_s: float = 2.0) -> CrackLines:
-    """The case's crack sidebands from a time-domain run (the case's own scenario, ``gear`` replacing
+def crack_lines(case: Case, lin: LinearDrive, *, gear: dict | None = None, duration_s: float = 2.0,
+                body: str = "pinion") -> CrackLines:
+    """The case's fault sidebands from a time-domain run (the case's own scenario, ``gear`` replacing
     GearPair parameters), read in the synchronous frame (module docstring) where the fundamental is the mean
-    and is removed exactly, and each turned into its equivalent gear-shaft torque line by ``lin``."""
+    and is removed exactly, at ``f_s -+ f`` with ``f`` once per revolution of ``body`` (``"pinion"``: f_p;
+    ``"gear"``: f_g = f_p Z_p / Z_g, the GearPair's tooth numbers), and each turned into its equivalent
+    gear-shaft torque line by ``lin``."""
+    if body not in BODIES:
+        raise ValueError(f"crack_lines: body = {body!r}; allowed {list(BODIES)}")
     doc = case.scenario_doc(duration_s=duration_s, log=[f"{GEAR}.w_p"] + RECORD[3:])
     doc["fmus"][GEAR]["parameters"].update(gear or {})
     doc.pop("labels", None)
     df = run_scenario(_scenario(doc), progress=False, write=False)
     t = df["time"].to_numpy()
     f_p = float(np.mean(df[f"{GEAR}.w_p"].to_numpy())) / (2 * np.pi)
+    f = f_p
+    if body == "gear":   # the gear turns Z_p / Z_g as fast as the pinion
+        values = df.attrs["metadata"]["fmus"][GEAR]["parameter_values"]
+        f = f_p * int(values["Z_p"]) / int(values["Z_g"])
     idq = space_vector(*(df[f"{MOTOR}.{p}"].to_numpy() for p in ("i_as", "i_bs", "i_cs"))) * \
         np.exp(-2j * np.pi * lin.f_s_hz * t)
     i_1 = abs(np.mean(idq))
-    up, low = (abs(_window_line(idq - np.mean(idq), t, sign * f_p)) for sign in (1, -1))
-    unit = lin.transfer(f_p, 1.0)  # the sidebands of a 1 N.m line at f_p, dBc of the linear operating point
+    up, low = (abs(_window_line(idq - np.mean(idq), t, sign * f)) for sign in (1, -1))
+    unit = lin.transfer(f, 1.0)  # the sidebands of a 1 N.m line at f, dBc of the linear operating point
     per_nm_low, per_nm_up = (10 ** (db / 20) * unit.i_1_A for db in (unit.lower_dbc, unit.upper_dbc))
-    return CrackLines(f_p, _db(low / i_1), _db(up / i_1), low / per_nm_low, up / per_nm_up)
+    return CrackLines(f_p, _db(low / i_1), _db(up / i_1), low / per_nm_low, up / per_nm_up, f)
 
 
 def decomposition_table(cases: dict, f_hz: float = 25.0, ripple: float = 0.01) -> str:
     """Markdown for the map's report: per case (label -> Case), the electromechanical mode and its
     amplification, the paths of a load line of ``ripple`` at ``f_hz`` (:func:`decomposition`: path, dBc at
-    f_s -+ f, share %), and for a cracked case its own sidebands at f_s -+ f_p (time domain) with the sliding
+    f_s -+ f, share %), and for a case with a fault (a crack, or a transmission-error fault: :func:`faults_of`)
+    its own sidebands at f_s -+ f_p (f_g for a gear runout, :func:`fault_body`; time domain) with the sliding
     friction on and off, each with the gear-shaft torque line that the linear model says gives it; the
-    friction share is ``100 (1 - T_mu0 / T_full)`` of that torque."""
+    friction share is ``100 (1 - T_mu0 / T_full)`` of that torque. With mu = 0 what is left is the fault's
+    stiffness change (a crack) or its stiffness change and transmission error (the other faults)."""
     out = ["| case | path | lower sideband (dBc) | upper sideband (dBc) | equivalent torque line (N.m) | share (%) |",
            "| --- | --- | --- | --- | --- | --- |"]
     notes = []
@@ -316,17 +349,20 @@ def decomposition_table(cases: dict, f_hz: float = 25.0, ripple: float = 0.01) -
         out += [f"| {label} | load line {ripple:g} x T_L at {f_hz:g} Hz: {r.path} | {r.lower_dbc:.2f} | "
                 f"{r.upper_dbc:.2f} | {ripple * drive.torque_Nm:.4g} | {r.share_percent:.1f} |" for r in rows]
         f_p = None
-        if case.crack_percent > 0:
-            full = crack_lines(case, drive)
-            off = crack_lines(case, drive, gear={"mu": 0.0})
-            f_p = full.f_p_hz
+        kinds = faults_of(case)
+        if kinds:
+            kind, body = " + ".join(kinds), fault_body(case)
+            full = crack_lines(case, drive, body=body)
+            off = crack_lines(case, drive, gear={"mu": 0.0}, body=body)
+            f_p = full.f_hz
             t_full = 0.5 * (full.equivalent_lower_Nm + full.equivalent_upper_Nm)
             t_off = 0.5 * (off.equivalent_lower_Nm + off.equivalent_upper_Nm)
-            out.append(f"| {label} | crack at f_p = {f_p:.3f} Hz: full model | {full.lower_dbc:.2f} | "
+            alone = "stiffness alone" if kinds == ["crack"] else "stiffness and transmission error alone"
+            out.append(f"| {label} | {kind} at f_{body[0]} = {f_p:.3f} Hz: full model | {full.lower_dbc:.2f} | "
                        f"{full.upper_dbc:.2f} | {t_full:.4g} | 100.0 |")
-            out.append(f"| {label} | crack: stiffness alone (mu = 0) | {off.lower_dbc:.2f} | {off.upper_dbc:.2f} | "
+            out.append(f"| {label} | {kind}: {alone} (mu = 0) | {off.lower_dbc:.2f} | {off.upper_dbc:.2f} | "
                        f"{t_off:.4g} | {100 * t_off / t_full:.1f} |")
-            out.append(f"| {label} | crack: sliding friction (full - mu = 0) | | | | {100 * (1 - t_off / t_full):.1f} |")
+            out.append(f"| {label} | {kind}: sliding friction (full - mu = 0) | | | | {100 * (1 - t_off / t_full):.1f} |")
         at = f_p or f_hz
         notes.append(f"{label}: electromechanical mode {m.f_n_hz:.2f} Hz, damping ratio {m.zeta:.3f}; at "
                      f"{at:.2f} Hz it raises the current sidebands of a torque line by {drive.amplification_db(at):.1f} dB "

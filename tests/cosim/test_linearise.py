@@ -155,3 +155,60 @@ def test_a_crack_acts_on_the_motor_as_one_torque_line(drive_25lb):
     for lines in (full, off):
         assert abs(20 * math.log10(lines.equivalent_lower_Nm / lines.equivalent_upper_Nm)) < 0.5, lines
     assert 20 * math.log10(full.equivalent_lower_Nm / off.equivalent_lower_Nm) > 3.0, (full, off)
+
+
+@pytest.mark.slow
+def test_runout_lines_follow_their_body_and_act_as_a_kinematic_excitation(drive_25lb):
+    """20 um of runout at 25 lb. The gear's runout repeats once per gear revolution: its current sidebands stand
+    at f_s -+ f_g (f_g = f_p Z_p / Z_g), while at f_s -+ f_p they are at the numerical floor. Each runout acts
+    on the motor as one gear-shaft torque line (both sidebands give the same torque to 0.1 dB). A runout is a
+    transmission error e sin(2 pi f t) that the shafts must follow, so the torque it takes is an inertia times
+    the acceleration (2 pi f)^2 e: equal runouts on the pinion and the gear give equivalent torques in the
+    ratio (f_p / f_g)^2 (to 2 %), an independent kinematic reference for the line and its frequency."""
+    gear = Case(gear_torque_Nm=2.825, gear_runout_um=20.0)
+    pinion = Case(gear_torque_Nm=2.825, pinion_runout_um=20.0)
+    assert transfer.fault_body(gear) == "gear" and transfer.fault_body(pinion) == "pinion"
+    at_fg = transfer.crack_lines(gear, drive_25lb, body="gear", duration_s=1.0)
+    at_fp = transfer.crack_lines(gear, drive_25lb, body="pinion", duration_s=1.0)
+    own = transfer.crack_lines(pinion, drive_25lb, duration_s=1.0)
+    assert at_fg.f_hz == pytest.approx(at_fg.f_p_hz * 19 / 48, rel=1e-12) and own.f_hz == own.f_p_hz
+    assert max(at_fp.lower_dbc, at_fp.upper_dbc) < min(at_fg.lower_dbc, at_fg.upper_dbc) - 60.0, (at_fg, at_fp)
+    for lines in (at_fg, own):
+        assert abs(20 * math.log10(lines.equivalent_lower_Nm / lines.equivalent_upper_Nm)) < 0.1, lines
+    ratio = own.equivalent_lower_Nm / at_fg.equivalent_lower_Nm
+    assert ratio == pytest.approx((own.f_hz / at_fg.f_hz) ** 2, rel=0.02), ratio
+
+
+def test_decomposition_reads_every_fault_at_its_own_line(monkeypatch):
+    """The decomposition table gives a fault's own rows for every fault, not only a crack: a crack's rows keep
+    their words ("stiffness alone"), a transmission-error fault's say "stiffness and transmission error alone",
+    a gear runout is read at f_g, and a healthy case has none. The physics is faked here (the runs are the
+    slow tests above); what is tested is which line each case's rows read."""
+    bodies = {}
+
+    class Drive:
+        torque_Nm = 2.825
+
+        def electromechanical_mode(self):
+            return transfer.Mode(27.9, 0.11, 0j)
+
+        def amplification_db(self, f):
+            return 9.6
+
+    def lines(case, lin, *, gear=None, duration_s=2.0, body="pinion"):
+        bodies.setdefault(case, set()).add(body)
+        f = 24.0 * (19 / 48 if body == "gear" else 1.0)
+        return transfer.CrackLines(24.0, -70.0, -71.0, 0.01 if gear is None else 0.003, 0.01 if gear is None else 0.003, f)
+
+    monkeypatch.setattr(transfer, "decomposition", lambda case, f, r: (Drive(), None, []))
+    monkeypatch.setattr(transfer, "crack_lines", lines)
+    cases = {"crack": Case(crack_percent=60.0, gear_torque_Nm=2.825), "spall": Case(spall_depth_um=20.0, spall_length_mm=1.0),
+             "gear runout": Case(gear_runout_um=20.0), "healthy": Case()}
+    table = transfer.decomposition_table(cases)
+    assert "| crack | crack at f_p = 24.000 Hz: full model |" in table
+    assert "| crack | crack: stiffness alone (mu = 0) | -70.00 | -71.00 | 0.003 | 30.0 |" in table
+    assert "| spall | spall: stiffness and transmission error alone (mu = 0) |" in table
+    assert "| spall | spall: sliding friction (full - mu = 0) | | | | 70.0 |" in table
+    assert f"| gear runout | gear runout at f_g = {24 * 19 / 48:.3f} Hz: full model |" in table
+    assert "| healthy |" not in table
+    assert bodies == {cases["crack"]: {"pinion"}, cases["spall"]: {"pinion"}, cases["gear runout"]: {"gear"}}
