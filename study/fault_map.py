@@ -78,26 +78,34 @@ def _scored(methods: pd.DataFrame):
     for channel in sorted(m["channel"].unique()):
         names = scored_methods(m, channel)
         signs = np.array([registry.get(n).expected_direction for n in names], float)
-        for cell, g in m[m["channel"] == channel].groupby(CELL, sort=True, dropna=False):
-            refs = set(g["snr_reference"])
+        ch = m[m["channel"] == channel]
+        # plain arrays once per channel (pandas indexing per cell dominated the cost)
+        features = ch[names].to_numpy(float) * signs
+        ftypes = ch["fault_type"].astype(str).to_numpy()
+        fsizes = ch["fault_size"].to_numpy(float)
+        funits = ch["fault_size_unit"].astype(str).to_numpy()
+        refs_all = ch["snr_reference"].astype(str).to_numpy()
+        given, fluct = ch["snr_as_given_db"].to_numpy(float), ch["snr_fluctuating_db"].to_numpy(float)
+        for cell, idx in ch.groupby(CELL, sort=True, dropna=False).indices.items():
+            refs = set(refs_all[idx])
             if len(refs) != 1:
                 raise ValueError(f"fault_detectability_map: cell {dict(zip(CELL, cell))} mixes SNR conventions {refs}")
             base = dict(channel=channel, **dict(zip(CELL, cell)), load=load_name(cell[3]), snr_reference=refs.pop(),
-                        snr_as_given_db=float(g["snr_as_given_db"].mean()),
-                        snr_fluctuating_db=float(g["snr_fluctuating_db"].mean()))
-            healthy = g.loc[g["fault_type"] == HEALTHY, names].to_numpy(float) * signs
+                        snr_as_given_db=float(given[idx].mean()), snr_fluctuating_db=float(fluct[idx].mean()))
+            kinds = ftypes[idx]
+            healthy = features[idx[kinds == HEALTHY]]
             h_ok = [healthy[:, j][np.isfinite(healthy[:, j])] for j in range(len(names))]
-            faulty = g[~g["fault_type"].isin([HEALTHY, MIXED])]
-            for ftype, gt in faulty.groupby("fault_type", sort=True):
-                units = set(gt["fault_size_unit"])
+            for ftype in sorted(set(kinds) - {HEALTHY, MIXED}):
+                rows = idx[kinds == ftype]
+                units = set(funits[rows])
                 if len(units) != 1:
                     raise ValueError(f"fault_detectability_map: fault_type {ftype!r} mixes size units {units}")
-                sizes = sorted(float(s) for s in gt["fault_size"].unique())
+                sizes = sorted(set(fsizes[rows].tolist()))
                 auc = np.full((len(names), len(sizes)), np.nan)
                 n_h = np.zeros(auc.shape, int)
                 n_f = np.zeros(auc.shape, int)
-                for k, (_, gf) in enumerate(gt.groupby("fault_size", sort=True)):
-                    values = gf[names].to_numpy(float) * signs
+                for k, size in enumerate(sizes):
+                    values = features[rows[fsizes[rows] == size]]
                     for j, h in enumerate(h_ok):
                         v = values[:, j][np.isfinite(values[:, j])]
                         n_h[j, k], n_f[j, k] = h.size, v.size

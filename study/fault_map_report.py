@@ -69,14 +69,27 @@ def lowest_snr(rows: pd.DataFrame, size: float):
     """Of one channel x method x condition's white-noise rows: the lowest finite SNR at which a size <= ``size``
     is detected there and at every higher SNR (noise-free included), as ``(snr_db, snr_as_given_db)``; None
     when no finite SNR is."""
-    r = rows[rows["measurement"] == AWGN].sort_values("snr_db")
+    r = rows[rows["measurement"] == AWGN]
+    return _lowest(r["snr_db"].to_numpy(float), r["snr_as_given_db"].to_numpy(float),
+                   r["smallest_size"].to_numpy(float), size)
+
+
+def _lowest(snr: np.ndarray, given: np.ndarray, smallest: np.ndarray, size: float):
+    order = np.argsort(snr, kind="stable")[::-1]
     best = None
-    for s, given, v in zip(r["snr_db"][::-1], r["snr_as_given_db"][::-1], r["smallest_size"][::-1]):
-        if not (np.isfinite(v) and v <= size):
+    for i in order:
+        if not (np.isfinite(smallest[i]) and smallest[i] <= size):
             break
-        if np.isfinite(s):
-            best = (float(s), float(given))
+        if np.isfinite(snr[i]):
+            best = (float(snr[i]), float(given[i]))
     return best
+
+
+def _curves(rows: pd.DataFrame) -> dict:
+    """{(channel, method): (snr_db, snr_as_given_db, smallest_size)} of the white-noise rows, as arrays."""
+    r = rows[rows["measurement"] == AWGN]
+    cols = [r[c].to_numpy(float) for c in ("snr_db", "snr_as_given_db", "smallest_size")]
+    return {key: tuple(c[idx] for c in cols) for key, idx in r.groupby(["channel", "method"], sort=False).indices.items()}
 
 
 def _snr_words(found, reference: str) -> str:
@@ -89,11 +102,14 @@ def _size_words(size: float, unit: str) -> str:
     return "the tooth" if unit == "tooth" else f"{size:g} {unit}"
 
 
-def best_single(rows: pd.DataFrame, size: float):
+def best_single(rows: pd.DataFrame, size: float, channel: str | None = None, curves: dict | None = None):
     """The single method detecting ``size`` from the lowest SNR (registry order on ties): (name, found)."""
+    curves = _curves(rows) if curves is None else curves
     best = (None, None)
-    for name, g in rows[~rows["method"].isin([ANY, ANY_CORRECTED])].groupby("method", sort=False):
-        found = lowest_snr(g, size)
+    for (ch, name), arrays in curves.items():
+        if name in (ANY, ANY_CORRECTED) or (channel is not None and ch != channel):
+            continue
+        found = _lowest(*arrays, size)
         if found is not None and (best[1] is None or found[0] < best[1][0]):
             best = (name, found)
     return best
@@ -113,11 +129,12 @@ def noise_free_auc(rows: pd.DataFrame, size_column: str = "auc_max_size") -> tup
 def _answer(rows: pd.DataFrame, size: float) -> dict:
     """Per channel at one condition: the best of the methods' (plain and corrected) and the best single
     method's lowest SNR for ``size``."""
-    out = {}
-    for ch, g in rows.groupby("channel"):
-        name, single = best_single(g, size)
-        out[ch] = dict(any=lowest_snr(g[g["method"] == ANY], size),
-                       corrected=lowest_snr(g[g["method"] == ANY_CORRECTED], size), method=name, single=single)
+    curves, out = _curves(rows), {}
+    for ch in sorted(rows["channel"].unique()):
+        name, single = best_single(rows, size, ch, curves)
+        out[ch] = dict(any=_lowest(*curves[(ch, ANY)], size) if (ch, ANY) in curves else None,
+                       corrected=_lowest(*curves[(ch, ANY_CORRECTED)], size) if (ch, ANY_CORRECTED) in curves else None,
+                       method=name, single=single)
     return out
 
 
@@ -215,14 +232,17 @@ def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) ->
                                     for ch, r in snr.iloc[::-1].iterrows())
                 lines.append(f"| {value} | {snr_txt} | " + " | ".join(cells) + " |")
         else:
-            lines += [f"| {FACTOR_WORDS[factor]} | vibration from | current from | current against vibration |",
-                      "|---|---|---|---|"]
+            lines += [f"| {FACTOR_WORDS[factor]} | vibration from | current from | current against vibration | "
+                      "current noise-free AUC (best method) |", "|---|---|---|---|---|"]
             for value in values:
-                ans = _answer(at(rows, {factor: value}), size)
+                here = at(rows, {factor: value})
+                ans = _answer(here, size)
                 verdict, _ = _verdict(ans)
+                auc, name = noise_free_auc(here[here["channel"] == "current"])
                 lines.append(f"| {value:g} |" if not isinstance(value, str) else f"| {value} |")
                 lines[-1] += (f" {_snr_words(ans.get('vibration', {}).get('any'), ref)} | "
-                              f"{_snr_words(ans.get('current', {}).get('any'), ref)} | {verdict} |")
+                              f"{_snr_words(ans.get('current', {}).get('any'), ref)} | {verdict} | "
+                              + (f"{auc:g} ({name}) |" if name else "- |"))
         lines.append("")
     return lines
 
@@ -272,9 +292,9 @@ def chance_lines(fmap: pd.DataFrame) -> list:
 
     n, expected = expected_chance_detections(fmap)
     best = fmap[(fmap["method"] == ANY_CORRECTED) & (fmap["snr_db"] != np.inf)].dropna(subset=["auc_threshold"])
-    a_k = ", ".join(f"{a:.3g} for the {ch}'s {n} methods on {int(h)} against {int(f)} records" for (ch, a, h, f), n in
-                    best.groupby(["channel", "auc_threshold", "n_healthy", "n_faulty"], sort=True)
-                    .apply(lambda g: _n_methods(fmap, g.name[0]), include_groups=False).items())
+    a_k = ", ".join(f"{a:.3g} for the {ch}'s {_n_methods(fmap, ch)} methods on {int(h)} against {int(f)} records"
+                    for ch, a, h, f in best[["channel", "auc_threshold", "n_healthy", "n_faulty"]]
+                    .drop_duplicates().sort_values(["channel", "auc_threshold"]).itertuples(index=False))
     return [f"Among the map's {n} noisy single-method (cell, fault type, size) tests, chance alone is expected to "
             f"make about {expected:.1f} detections (the sum of the tests' exact rates of reaching AUC >= 0.9 with "
             "no effect). The best of a channel's methods (`any`) is bounded by that many times one method's rate; "
@@ -300,3 +320,20 @@ def fault_map_sections(fmap: pd.DataFrame, out: Path, *, base: dict | None = Non
             paths[ftype] = heat_map(fmap, ftype, b, out / "figures" / f"fault_{ftype}.png")
         lines += fault_section(fmap, ftype, b, figure=paths.get(ftype), out=out)
     return lines, paths
+
+
+def write_fault_map(methods: pd.DataFrame, out: Path, *, base: dict | None = None, figures: bool = True) -> dict:
+    """The v2 map's own outputs from a sweep's methods table: ``fault_map.csv``
+    (:func:`cemg.study.fault_map.fault_detectability_map`), ``fault_aucs.csv`` (every size's AUC,
+    :func:`cemg.study.fault_map.fault_auc_table`) and the heat maps; returns the paths, the map and the report
+    lines (:func:`fault_map_sections`) for ``report.md``."""
+    from cemg.study.fault_map import fault_auc_table, fault_detectability_map
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fmap = fault_detectability_map(methods)
+    fmap.to_csv(out / "fault_map.csv", index=False)
+    fault_auc_table(methods).to_csv(out / "fault_aucs.csv", index=False)
+    lines, paths = fault_map_sections(fmap, out, base=base, figures=figures)
+    return {"map": out / "fault_map.csv", "aucs": out / "fault_aucs.csv", "map_table": fmap, "lines": lines,
+            "figures": paths}

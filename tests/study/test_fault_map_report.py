@@ -99,3 +99,16 @@ def test_heat_maps_one_per_fault_type_linked_from_the_report(fmap, tmp_path):
 def test_a_base_condition_the_map_lacks_is_refused_in_one_line(fmap):
     with pytest.raises(ValueError, match=r"base condition's speed_Hz = 30 is not in the map \(it holds 25\.0\)"):
         fr.base_condition(fmap, {"speed_Hz": 30})
+
+
+def test_written_map_reads_back_as_computed(fmap, tmp_path):
+    """fault_map.csv holds the map as computed (the CSV loses no row and no number)."""
+    import pandas as pd
+
+    methods = synthetic([({}, "healthy", 0.0, "%"), ({}, "crack_lefm", 40.0, "%")], snrs=(0.0, np.inf), seeds=5,
+                        records=(8.0,), effect=lambda n, p, s: 2.0 * (p[1] == "crack_lefm"))
+    res = fr.write_fault_map(methods, tmp_path, figures=False)
+    back = pd.read_csv(res["map"])
+    assert len(back) == len(res["map_table"]) and back["smallest_size"].equals(res["map_table"]["smallest_size"])
+    assert np.allclose(back["auc_max_size"], res["map_table"]["auc_max_size"])
+    assert len(pd.read_csv(res["aucs"])) == len(back[~back["method"].isin(["any", "any_bonferroni"])])
