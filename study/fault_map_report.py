@@ -164,8 +164,8 @@ def fault_section(fmap: pd.DataFrame, fault_type: str, base: dict, *, figure: Pa
              f"Base condition: {base['supply']}, pinion speed {base['speed_Hz']:g} Hz, friction mu = "
              f"{base['friction_mu']:g}, white noise; the lowest SNR from which each channel detects the fault "
              f"(best of the methods; in brackets corrected for their number; the best single method named):", "",
-             "| load | record | size | vibration | current | best current method | current against vibration |",
-             "|---|---|---|---|---|---|---|"]
+             "| load | record | size | vibration | current | best vibration method | best current method | "
+             "current against vibration |", "|---|---|---|---|---|---|---|---|"]
     never = []
     for (torque, load, T), rows in at(d, where).groupby(["gear_torque_Nm", "load", "record_s"]):
         for size in dict.fromkeys([float(rows["min_size"].min()), float(rows["max_size"].max())]):
@@ -175,8 +175,9 @@ def fault_section(fmap: pd.DataFrame, fault_type: str, base: dict, *, figure: Pa
             for ch in ("vibration", "current"):
                 a = ans.get(ch, {})
                 cells.append(f"{_snr_words(a.get('any'), ref)} [{_snr_words(a.get('corrected'), ref)}]")
-            cur = ans.get("current", {})
-            cells.append(f"{cur.get('method') or '-'}: {_snr_words(cur.get('single'), ref)}")
+            for ch in ("vibration", "current"):
+                a = ans.get(ch, {})
+                cells.append(f"{a.get('method') or '-'}: {_snr_words(a.get('single'), ref)}")
             lines.append(f"| {load} | {T:g} s | {_size_words(size, unit)} | " + " | ".join(cells) + f" | {verdict} |")
         if _answer(rows, large).get("current", {}).get("any") is None:
             auc, name = noise_free_auc(rows[rows["channel"] == "current"])

@@ -56,7 +56,7 @@ def test_base_answers_state_both_conventions_and_the_match(report):
     text, _, _ = report
     spall = section(text, "spall")
     big = next(line for line in spall.splitlines() if line.startswith("| 20 N.m | 8 s | 50 um"))
-    assert "| +0 dB (fluctuating; +3.0 dB as given)" in big
+    assert "| +0 dB (fluctuating; +3.0 dB as given)" in big and "| tsa_kurtosis: +0 dB (fluctuating; +3.0 dB" in big
     assert f"| {CURRENT_METHOD}: +10 dB (fluctuating; +13.0 dB as given) |" in big
     assert "the current needs 10 dB more SNR than the vibration: matches within 10 dB" in big
     small = next(line for line in spall.splitlines() if line.startswith("| 20 N.m | 8 s | 5 um"))
@@ -69,7 +69,7 @@ def test_where_the_current_never_detects_the_report_says_why(report):
     assert "AUC 0.5" in runout and "physically absent" in runout
     assert "noise-limited" not in runout
     small = next(line for line in runout.splitlines() if line.startswith("| 20 N.m | 8 s | 10 um"))
-    assert small.endswith("| never [never] | never [never] | -: never | neither channel detects it |")
+    assert small.endswith("| never [never] | never [never] | -: never | -: never | neither channel detects it |")
 
 
 def test_one_factor_variations_move_the_answer(report):
