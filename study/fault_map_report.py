@@ -166,8 +166,11 @@ def fault_section(fmap: pd.DataFrame, fault_type: str, base: dict, *, figure: Pa
              f"(best of the methods; in brackets corrected for their number; the best single method named):", "",
              "| load | record | size | vibration | current | best vibration method | best current method | "
              "current against vibration |", "|---|---|---|---|---|---|---|---|"]
-    never = []
-    for (torque, load, T), rows in at(d, where).groupby(["gear_torque_Nm", "load", "record_s"]):
+    never, here = [], at(d, where)
+    if here.empty:
+        lines[2:] = [f"Not run at the base condition ({', '.join(f'{k} = {v}' for k, v in where.items())}); "
+                      "the variations below are around it.", ""]
+    for (_, load, T), rows in here.groupby(["gear_torque_Nm", "load", "record_s"]):
         for size in dict.fromkeys([float(rows["min_size"].min()), float(rows["max_size"].max())]):
             ans = _answer(rows, size)
             verdict, _ = _verdict(ans)
@@ -213,7 +216,7 @@ def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) ->
         others = {k: base[k] for k in CONDITIONS if k != factor}
         rows = at(d, others)
         values = sorted(rows[factor].unique(), key=lambda v: (isinstance(v, str), v))
-        if len(values) < 2:
+        if all(_same(v, base[factor]) for v in values):   # nothing varied: the base table says it
             continue
         lines += [f"Varying the {FACTOR_WORDS[factor]} alone ({_size_words(size, unit)}; other conditions at the "
                   "base):", ""]
@@ -248,14 +251,17 @@ def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) ->
     return lines
 
 
-def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Path:
+def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Path | None:
     """Smallest size detected, one panel per channel x load at the base condition and the base record: rows =
-    methods (then any, any_bonferroni), columns = the white-noise SNR."""
+    methods (then any, any_bonferroni), columns = the white-noise SNR. None (no figure) where the fault was not
+    run at the base condition."""
     from cemg.study.report_figures import _plt
 
     plt = _plt()
     d = at(fmap[(fmap["fault_type"] == fault_type) & (fmap["measurement"] == AWGN)],
            {k: base[k] for k in ("supply", "speed_Hz", "friction_mu", "record_s")})
+    if d.empty:
+        return None
     channels = sorted(d["channel"].unique(), reverse=True)    # vibration first
     loads = list(dict.fromkeys(d.sort_values("gear_torque_Nm")["load"]))
     unit = d["fault_size_unit"].iloc[0]
@@ -318,7 +324,9 @@ def fault_map_sections(fmap: pd.DataFrame, out: Path, *, base: dict | None = Non
     for ftype in fault_order(fmap["fault_type"].unique()):
         if figures:
             (out / "figures").mkdir(parents=True, exist_ok=True)
-            paths[ftype] = heat_map(fmap, ftype, b, out / "figures" / f"fault_{ftype}.png")
+            path = heat_map(fmap, ftype, b, out / "figures" / f"fault_{ftype}.png")
+            if path is not None:
+                paths[ftype] = path
         lines += fault_section(fmap, ftype, b, figure=paths.get(ftype), out=out)
     return lines, paths
 

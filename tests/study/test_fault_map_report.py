@@ -112,3 +112,15 @@ def test_written_map_reads_back_as_computed(fmap, tmp_path):
     assert len(back) == len(res["map_table"]) and back["smallest_size"].equals(res["map_table"]["smallest_size"])
     assert np.allclose(back["auc_max_size"], res["map_table"]["auc_max_size"])
     assert len(pd.read_csv(res["aucs"])) == len(back[~back["method"].isin(["any", "any_bonferroni"])])
+
+
+def test_a_fault_run_only_away_from_the_base_is_said_so(tmp_path):
+    """A spall run only under the vf drive: its section says it was not run at the base condition, draws no
+    heat map, and still gives the supply's variation."""
+    points = [({}, "healthy", 0.0, "um"), (dict(supply="vf_drive"), "healthy", 0.0, "um"),
+              (dict(supply="vf_drive"), "spall", 50.0, "um"), ({}, "pinion_runout", 10.0, "um")]
+    fmap = fault_detectability_map(synthetic(points, snrs=(0.0, np.inf), seeds=4, records=(8.0,)))
+    lines, figures = fr.fault_map_sections(fmap, tmp_path)
+    spall = section("\n".join(lines), "spall")
+    assert "Not run at the base condition (supply = dol" in spall and "| vf_drive |" in spall
+    assert set(figures) == {"pinion_runout"}
