@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cemg.study.detectability import AUC_DETECTED
 from cemg.study.fault_map import ANY, ANY_CORRECTED, CONDITIONS, fault_order
 
 MATCH_DB = 10.0
@@ -266,8 +267,8 @@ def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Pat
     loads = list(dict.fromkeys(d.sort_values("gear_torque_Nm")["load"]))
     unit = d["fault_size_unit"].iloc[0]
     top = float(d["max_size"].max())
-    fig, axes = plt.subplots(len(channels), len(loads), figsize=(3.3 * len(loads), 0.3 * 19 * len(channels) + 1),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(channels), len(loads), figsize=(max(5.0, 3.3 * len(loads)),
+                                                                 0.3 * 19 * len(channels) + 1), squeeze=False)
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
     for i, ch in enumerate(channels):
         for j, load in enumerate(loads):
@@ -279,14 +280,15 @@ def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Pat
             ax = axes[i][j]
             ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=top, aspect="auto")
             for (r, c), v in np.ndenumerate(grid):
-                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6)
+                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6,
+                        color="w" if np.isfinite(v) and v > 0.6 * top else "k")   # readable on the dark end
             ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
             ax.set_yticks(range(len(meths)), meths if j == 0 else [""] * len(meths), fontsize=6)
             ax.set_title(f"{ch}, {load}", fontsize=8)
             ax.set_xlabel(f"SNR, dB ({g['snr_reference'].iloc[0].replace('_', ' ')})", fontsize=7)
-    fig.suptitle(f"{fault_type.replace('_', ' ')}: smallest size detected ({unit}), {base['supply']}, "
-                 f"{base['speed_Hz']:g} Hz, mu {base['friction_mu']:g}, record {base['record_s']:g} s "
-                 "('-': none)", fontsize=9)
+    fig.suptitle(f"{fault_type.replace('_', ' ')}: smallest size detected ({unit}, AUC >= {AUC_DETECTED:g}; '-': none)\n"
+                 f"{base['supply']}, {base['speed_Hz']:g} Hz, mu {base['friction_mu']:g}, record {base['record_s']:g} s",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -302,10 +304,15 @@ def chance_lines(fmap: pd.DataFrame) -> list:
     a_k = ", ".join(f"{a:.3g} for the {ch}'s {_n_methods(fmap, ch)} methods on {int(h)} against {int(f)} records"
                     for ch, a, h, f in best[["channel", "auc_threshold", "n_healthy", "n_faulty"]]
                     .drop_duplicates().sort_values(["channel", "auc_threshold"]).itertuples(index=False))
+    noisy = fmap[fmap["snr_db"] != np.inf]
+    bound = {m: float((g["chance_rate"] * g["n_sizes"]).sum()) for m, g in noisy.groupby("method")
+             if m in (ANY, ANY_CORRECTED)}
     return [f"Among the map's {n} noisy single-method (cell, fault type, size) tests, chance alone is expected to "
-            f"make about {expected:.1f} detections (the sum of the tests' exact rates of reaching AUC >= 0.9 with "
-            "no effect). The best of a channel's methods (`any`) is bounded by that many times one method's rate; "
-            f"the corrected best (`any_bonferroni`) asks AUC >= a_k instead: {a_k or 'no noisy cell'}.", ""]
+            f"make about {expected:.1f} detections (the sum of the tests' exact rates of reaching AUC >= "
+            f"{AUC_DETECTED:g} with no effect). The best of a channel's methods (`any`) is bounded by that many times "
+            f"one method's rate (at most {bound.get(ANY, 0.0):.2g} chance detections over its rows); the corrected "
+            f"best (`any_bonferroni`) asks AUC >= a_k instead ({a_k or 'no noisy cell'}), at most "
+            f"{bound.get(ANY_CORRECTED, 0.0):.2g} over its rows.", ""]
 
 
 def _n_methods(fmap: pd.DataFrame, channel: str) -> int:
