@@ -15,11 +15,22 @@ import pandas as pd
 from cemg.study.detectability import AUC_DETECTED, detectability_map
 
 
+def is_fault_map(spec) -> bool:
+    """Whether a methods-only sweep is a map over fault types or conditions (several [[grid]] tables, or a
+    fault axis besides the crack level): its report is the v2 map's (:mod:`cemg.study.fault_map_report`)."""
+    from cemg.study.sweep_spec import FAULT_AXES
+
+    return len(spec.grids) > 1 or any(a in spec.grid for a in FAULT_AXES if a != "crack_percent")
+
+
 def write_map_report(spec, res) -> dict:
     """Write ``map.csv``, ``figures/detectability_T<s>s.png`` and ``report.md`` into the sweep's output
-    folder; returns their paths and the map."""
+    folder (a map over fault types: ``fault_map.csv``, ``fault_aucs.csv``, ``figures/fault_<type>.png``);
+    returns their paths and the map."""
     from cemg.study.dataset import dataset_sentence
 
+    if is_fault_map(spec):
+        return write_fault_map_report(spec, res)
     return write_map_outputs(res.methods, Path(res.output_dir), source=str(spec.source),
                              snr_reference=spec.snr_reference, dataset=dataset_sentence(res),
                              transfer=transfer_cases(spec, res.methods) if spec.transfer else None)
@@ -33,6 +44,60 @@ def transfer_cases(spec, methods: pd.DataFrame) -> dict:
     crack = float(methods["crack_percent"].max())
     return {f"{crack:g} % at {t:g} N.m": Case(crack_percent=crack, gear_torque_Nm=float(t), template=spec.scenario)
             for t in sorted(methods["gear_torque_Nm"].unique())}
+
+
+#: the Case knobs a methods row carries as labels, from which a fault's transfer case is rebuilt
+_CASE_LABELS = ("crack_percent", "crack_start", "crack_angle_deg", "crack_path", "gear_torque_Nm", "V_ll_V",
+                "f_s_Hz", "speed_Hz", "friction_mu", "template", "spall_depth_um", "spall_length_mm",
+                "spall_position_mm", "missing_tooth", "broken_tooth", "pinion_runout_um", "gear_runout_um",
+                "pitch_error_um")
+
+
+def fault_transfer_cases(methods: pd.DataFrame, base: dict) -> dict:
+    """The cases whose linearised paths the v2 report prints: per fault type, its largest size at the base
+    condition's supply, speed and friction and at the largest load of the base, rebuilt from the labels of
+    its rows (every fault decomposed on equal terms: stiffness, transmission error, friction, the mode)."""
+    from cemg.study.case import Case
+
+    m = methods[(methods["supply"] == base["supply"]) & np.isclose(methods["speed_Hz"], base["speed_Hz"])
+                & np.isclose(methods["friction_mu"], base["friction_mu"])]
+    if m.empty:
+        return {}
+    torque = float(m["gear_torque_Nm"].max())
+    m = m[np.isclose(m["gear_torque_Nm"], torque)]
+    cases = {}
+    for fault in sorted(set(m["fault_type"]) - {"healthy", "mixed"}):
+        rows = m[m["fault_type"] == fault]
+        row = rows.loc[rows["fault_size"].idxmax()]
+        knobs = {k: row[k] for k in _CASE_LABELS if k in row.index and not _missing(row[k])}
+        knobs = {k: (v.item() if hasattr(v, "item") else v) for k, v in knobs.items()}
+        for k in ("missing_tooth", "broken_tooth"):
+            if k in knobs:
+                knobs[k] = bool(knobs[k])
+        cases[f"{fault} {row['fault_size']:g} {row['fault_size_unit']} at {torque:g} N.m"] = Case(**knobs)
+    return cases
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and np.isnan(v))
+
+
+def write_fault_map_report(spec, res) -> dict:
+    """The v2 map's ``report.md`` (:func:`cemg.study.fault_map_report.write_fault_map`) with the linearised
+    paths of each fault type at the base condition (``[report] transfer = true``)."""
+    from cemg.study.dataset import dataset_sentence
+    from cemg.study.fault_map_report import base_condition, write_fault_map
+
+    out = Path(res.output_dir)
+    written = write_fault_map(res.methods, out)
+    transfer = None
+    if spec.transfer:
+        transfer = fault_transfer_cases(res.methods, base_condition(written["map_table"]))
+    lines = [f"# Detectability map over fault types ({spec.source})", "", dataset_sentence(res), ""] + \
+        written["lines"] + [""] + paths_section(transfer)
+    report = out / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return {"report": report, "map": written["map"], "map_table": written["map_table"], "figures": written["figures"]}
 
 
 def write_map_outputs(methods: pd.DataFrame, out: Path, *, source: str = "", snr_reference: str = "",

@@ -172,6 +172,8 @@ def _check(cfg: StudyConfig) -> None:
 
 
 MAP_SWEEP = "detectability_map"   # the shipped sweep spec of the map (cemg specs detectability_map)
+#: the shipped maps by version: ``cemg study --map v2`` is the map over fault types and conditions
+MAP_VERSIONS = {"v1": MAP_SWEEP, "v2": "detectability_map_v2"}
 
 
 def main(argv=None) -> int:
@@ -200,8 +202,9 @@ def main(argv=None) -> int:
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--map", nargs="?", const=MAP_SWEEP, default=None, metavar="SPEC",
                    help=f"run the detectability map instead: the shipped sweep spec {MAP_SWEEP} (cemg specs "
-                        f"{MAP_SWEEP} prints it), or SPEC, a shipped name or a spec file; output folder "
-                        "map_output unless --output-dir is given (cemg docs detectability_map)")
+                        f"{MAP_SWEEP} prints it), v2 (the map over fault types and conditions, "
+                        f"{MAP_VERSIONS['v2']}), or SPEC, a shipped name or a spec file; output folder from the "
+                        "spec's [output] dir unless --output-dir is given (cemg docs detectability_map)")
     argv = sys.argv[1:] if argv is None else list(argv)
     a = p.parse_args(argv)
     if a.map:
@@ -236,7 +239,7 @@ def _main_map(a, argv) -> int:
               f"runs the changed copy)", file=sys.stderr)
         return 2
     try:
-        res = run_sweep(a.map, output_dir=a.output_dir, scheduler=a.scheduler,
+        res = run_sweep(MAP_VERSIONS.get(a.map, a.map), output_dir=a.output_dir, scheduler=a.scheduler,
                         workers=None if a.scheduler else a.workers, progress=not a.no_progress)
     except (CemgError, ValueError) as exc:   # ValueError: an analysis function's own argument check
         print(f"error: {exc}", file=sys.stderr)
