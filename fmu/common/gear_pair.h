@@ -518,16 +518,37 @@ void model_update_outputs(ModelInstance *m, double t) {
  * = theta_p + w_p tau (the speed changes little within one step, so the step ends within a few 1e-8 rad of the
  * kink; a kink closer than 1e-6 of the step's rotation counts as reached). Several kinks in one step give
  * several cuts (the layer asks again from the end of each cut); either direction of rotation. */
+/* The mesh force before the no-tension clamp (N = max(G, 0) on the drive flanks, min(G, 0) on the back flanks), as
+ * rhs computes it on the path of a faulted table: G = F_el + C_c (d(delta)/dt - de_r/dt) with per-pair contact, or
+ * K d_e + C d(delta)/dt. Returns 0 where no pair is in contact (N = 0 without the clamp). */
+static int unclamped_force(const ModelData *d, const CemgTable *T, const double *x, double *G) {
+    const double delta = x[S_YP] - x[S_YG] + d->r_bp * x[S_THP] - d->r_bg * x[S_THG];
+    const double ddelta = x[S_VYP] - x[S_VYG] + d->r_bp * x[S_WP] - d->r_bg * x[S_WG];
+    if (has_deviations(d, T) && delta >= -d->backlash) {
+        double e_r, de_r, F_el, K_c, fa, fb, Kd2, dW;
+        runout(d, x, &e_r, &de_r);
+        pair_contacts(T, x[S_THP], x[S_WP], delta, e_r, de_r, &F_el, &K_c, &fa, &fb, &Kd2, &dW);
+        if (!(K_c > 0.0)) return 0;
+        *G = F_el + 2.0 * d->zeta * sqrt(K_c * d->m_e) * (ddelta - de_r);
+        return 1;
+    }
+    if (delta <= 0.0 && delta >= -d->backlash) return 0;
+    double K, dK, fa, fb;
+    cemg_table_interp(T, x[S_THP], &K, &dK, &fa, &fb);
+    *G = K * (delta > 0.0 ? delta : delta + d->backlash) + 2.0 * d->zeta * sqrt(K * d->m_e) * ddelta;
+    return 1;
+}
+
 /* Time (s) to the first contact event ahead within h (HUGE_VAL: none), where a fault makes the loss of contact part
  * of the steady motion: a table with deviations or with an interval of zero stiffness (a missing tooth), or a
  * runout. The healthy pair separates only in the start transient, before any settling time; it is integrated as
  * before, bit for bit (a cut decided on a state makes the trajectory depend on round-off at the decision, so
  * a second master's run, e.g. libcosim's, would no longer agree to round-off). A gap g that closes or opens (the drive
  * flanks' delta, the back flanks' delta + backlash, or with deviations each pair's d_i = delta - e_i - e_r), its
- * crossing predicted from g + g' tau = 0. A contact loss and the re-contact impact are kinks of the right-hand
- * side in time, at no fixed angle; a step that ended on the prediction leaves the crossing within O(g'' tau^2)
- * of its end, and the next prediction, from there, cuts again (a secant iteration), so that no RK4 step holds
- * the event except for a residue the layer's shortest cut (1e-9 of a step) bounds (docs/faults.md). */
+ * crossing predicted from g + g' tau = 0; and the mesh force before its no-tension clamp (unclamped_force), whose
+ * crossing of 0 ends a rebound while the gaps are still closed. A contact loss, the clamp and the re-contact
+ * impact are kinks or jumps of the right-hand side in time, at no fixed angle; the next prediction, from the end
+ * of a step, is made again (a secant iteration), and step_to_next_kink brackets the event (EVENT_NEAR). */
 static double time_to_contact_event(const ModelData *d, const CemgTable *T, const double *x, double h) {
     const double delta = x[S_YP] - x[S_YG] + d->r_bp * x[S_THP] - d->r_bg * x[S_THG];
     const double ddelta = x[S_VYP] - x[S_VYG] + d->r_bp * x[S_WP] - d->r_bg * x[S_WG];
@@ -557,9 +578,36 @@ static double time_to_contact_event(const ModelData *d, const CemgTable *T, cons
     } else {
         GP_CROSSING(delta, ddelta);
     }
+    /* the no-tension clamp of the mesh force: in a rebound the damping pulls G below 0 before the gaps open; its
+     * rate from a difference along the flow, x + eps f(x) (a predictor only: the next call predicts again) */
+    double G0, G1;
+    if (unclamped_force(d, T, x, &G0)) {
+        double f[GP_N_STATES], xe[GP_N_STATES];
+        MeshState ms;
+        const double eps = 1e-4 * h;
+        rhs(d, T, x, f, &ms);
+        for (int j = 0; j < GP_N_STATES; j++) xe[j] = x[j] + eps * f[j];
+        if (unclamped_force(d, T, xe, &G1)) GP_CROSSING(G0, (G1 - G0) / eps);
+    }
 #undef GP_CROSSING
     return best < h ? best : HUGE_VAL;
 }
+
+/* How a step meets a predicted contact event (fractions of the rest of the internal step h). A re-contact is a jump
+ * of the right-hand side, not a kink: the mesh damping C_c d(delta)/dt switches on with the pair's stiffness at the
+ * instant its gap closes. An RK4 step that merely ends on a jump still evaluates one of its stages (k1 at its start
+ * or k4 at its end) on the wrong side of it, whichever side round-off puts the landing on, and so makes an error of
+ * the jump times its whole length, first order in the step; its length repeats with |1/h - N f_mesh|, and so does
+ * that error (docs/faults.md, "Kinks and contact events"). The FMU therefore approaches a predicted event in steps
+ * of half the predicted time, each ending short of it (the secant prediction is renewed from each end), until it is
+ * nearer than EVENT_NEAR h, and then crosses it in one short step that ends EVENT_STRADDLE h past the prediction
+ * (so past the event itself, whatever side the prediction missed on): the jump sits inside a step of at most
+ * (EVENT_NEAR + EVENT_STRADDLE) h, and its error shrinks by that factor. The standard way of integrating a
+ * discontinuous right-hand side is to locate the switching point and restart there (Hairer, Norsett & Wanner,
+ * Solving ODEs I, section II.6 on discontinuities); a state-based right-hand side cannot be told
+ * which side to use, so the jump is bracketed by a short step instead. About 10 extra steps per event. */
+#define EVENT_NEAR 1e-3
+#define EVENT_STRADDLE 1e-6
 
 static double step_to_next_kink(const ModelInstance *m, double t, const double *x, double h) {
     const CemgTable *T = (const CemgTable *)m->resource;
@@ -571,7 +619,8 @@ static double step_to_next_kink(const ModelInstance *m, double t, const double *
         const double ahead = cemg_table_kink_ahead(T, x[S_THP], w > 0.0, 1e-6 * rotation);
         if (ahead < rotation) hs = h * (ahead / rotation);
     }
-    const double tau = time_to_contact_event(&m->data, T, x, hs);
+    double tau = time_to_contact_event(&m->data, T, x, h);
+    if (tau < h) tau = tau > EVENT_NEAR * h ? 0.5 * tau : tau + EVENT_STRADDLE * h;
     return tau < hs ? tau : hs;
 }
 
