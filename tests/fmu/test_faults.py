@@ -399,6 +399,30 @@ def test_a_separating_spall_leaves_no_numerical_line(tmp_path):
     assert y <= 3e-13 and i <= 2e-9
 
 
+@pytest.mark.slow
+def test_a_separating_spall_lines_converge_at_the_default_step(tmp_path):
+    """The lines a 20 um x 2 mm spall puts at f_p and 2 f_p (envelopes of y_p and i_as, bench/bench_faults.py's
+    spall) agree at the default 10 us with the run at 4 sub-steps (2.5 us) to 0.05 %: the strikes and rebounds
+    are integrated without a first-order error. Before the contact events were bracketed (docs/faults.md, "Kinks
+    and contact events") the default step was 0.41 % low in y_p and 0.69 % in i_as at f_p."""
+    from cemg.cosim.cosim_master import run_scenario
+
+    from test_coupled import scenario
+    from test_kinks import SETTLE, WINDOW, _at, _lines
+
+    table = write_table(tmp_path / "spall.txt", apply_faults(HEALTHY, ToothFaults(
+        spall_depth_m=20e-6, spall_length_m=2e-3, spall_position_m=0.0)))
+    amp = {}
+    for n in (1, 4):
+        df = run_scenario(scenario("default", settle=SETTLE, duration=WINDOW, stiffness_table=str(table),
+                                   n_substeps=n), write=False, progress=False)
+        f_p, _, sp = _lines(df)
+        amp[n] = np.array([_at(sp[col], k * f_p) for col in ("mechanical.y_p", "electrical.i_as") for k in (1, 2)])
+    dev = np.abs(amp[1] / amp[4] - 1)
+    print("10 us against 2.5 us, y_p f_p / 2 f_p, i_as f_p / 2 f_p:", " ".join(f"{100 * d:.3f} %" for d in dev))
+    assert np.all(dev < 5e-4)
+
+
 # ------------------------------------------------------------------ the Modelica package's C reader
 
 
