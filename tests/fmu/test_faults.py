@@ -374,29 +374,32 @@ def test_spall_kinks_keep_the_numerical_line_out(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_separating_spall_leaves_no_numerical_line(tmp_path):
+@pytest.mark.parametrize("fault, y_max_m, i_max_a", [
+    (ToothFaults(spall_depth_m=20e-6, spall_length_m=1e-3, spall_position_m=0.0), 3e-13, 2e-9),
+    (ToothFaults(missing_tooth=True), 3e-12, 5e-9)], ids=["spall 20 um", "missing tooth"])
+def test_contact_loss_leaves_no_numerical_line(tmp_path, fault, y_max_m, i_max_a):
     """A 20 um spall on the pitch point: the pair loses contact inside it (single contact, nothing else carries),
-    strikes at its exit edge and rebounds once per revolution. Each rebound ends where the mesh damping pulls the
-    force to 0 before the gap opens (the no-tension clamp, a kink at no fixed angle), and each re-contact switches
-    the damping on, a jump of the right-hand side. Located and bracketed by short steps (docs/faults.md, "Kinks
-    and contact events"), they leave the envelope line at f_num = |1/h - N f_mesh| at most 3e-13 m in y_p and
-    2e-9 A in i_as, over 4 s (0.25 Hz bins; at 1 s the Hann leakage of the spall's own lines at k f_p, 1e-8 m,
-    is already 2e-13 m there). Before, a step ended on the clamp's kink only by chance and on the jump's far
-    side: 1.26e-12 m and 1.26e-9 A."""
+    strikes at its exit edge and rebounds; a missing tooth: no pair carries until the next tooth enters and
+    strikes. Each rebound ends where the mesh damping pulls the force to 0 before the gap opens (the no-tension
+    clamp, a kink at no fixed angle), and each re-contact switches the damping on, a jump of the right-hand side.
+    Located and bracketed by short steps (docs/faults.md, "Kinks and contact events"), they leave the envelope
+    line at f_num = |1/h - N f_mesh| over 4 s (0.25 Hz bins; at 1 s the Hann leakage of the faults' own lines at
+    k f_p is already 2e-13 m there) at most y_max_m in y_p and i_max_a in i_as. Before, a step ended on the
+    clamp's kink only by chance and crossed each jump with one of its RK4 stages: spall 1.26e-12 m and 1.26e-9 A,
+    missing tooth 1.54e-11 m and 6.7e-8 A."""
     from cemg.cosim.cosim_master import run_scenario
 
     from test_coupled import scenario
     from test_kinks import SETTLE, _at, _lines
 
-    table = write_table(tmp_path / "spall.txt", apply_faults(HEALTHY, ToothFaults(
-        spall_depth_m=20e-6, spall_length_m=1e-3, spall_position_m=0.0)))
+    table = write_table(tmp_path / "fault.txt", apply_faults(HEALTHY, fault))
     df = run_scenario(scenario("default", settle=SETTLE, duration=4.0, stiffness_table=str(table)), write=False,
                       progress=False)
     f_p, f_num, sp = _lines(df)
     y, i = _at(sp["mechanical.y_p"], f_num), _at(sp["electrical.i_as"], f_num)
-    print(f"20 um spall: f_num {f_num:.3f} Hz, y_p {y:.2e} m, i_as {i:.2e} A "
-          f"(spall's own f_p line in y_p: {_at(sp['mechanical.y_p'], f_p):.2e} m)")
-    assert y <= 3e-13 and i <= 2e-9
+    print(f"{fault}: f_num {f_num:.3f} Hz, y_p {y:.2e} m, i_as {i:.2e} A "
+          f"(the fault's own f_p line in y_p: {_at(sp['mechanical.y_p'], f_p):.2e} m)")
+    assert y <= y_max_m and i <= i_max_a
 
 
 @pytest.mark.slow
