@@ -373,6 +373,59 @@ def test_spall_kinks_keep_the_numerical_line_out(tmp_path):
             assert y > 10 * 2e-13 and i > 10 * 2e-9
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("fault, y_max_m, i_max_a", [
+    (ToothFaults(spall_depth_m=20e-6, spall_length_m=1e-3, spall_position_m=0.0), 3e-13, 2e-9),
+    (ToothFaults(missing_tooth=True), 3e-12, 5e-9)], ids=["spall 20 um", "missing tooth"])
+def test_contact_loss_leaves_no_numerical_line(tmp_path, fault, y_max_m, i_max_a):
+    """A 20 um spall on the pitch point: the pair loses contact inside it (single contact, nothing else carries),
+    strikes at its exit edge and rebounds; a missing tooth: no pair carries until the next tooth enters and
+    strikes. Each rebound ends where the mesh damping pulls the force to 0 before the gap opens (the no-tension
+    clamp, a kink at no fixed angle), and each re-contact switches the damping on, a jump of the right-hand side.
+    Located and bracketed by short steps (docs/faults.md, "Kinks and contact events"), they leave the envelope
+    line at f_num = |1/h - N f_mesh| over 4 s (0.25 Hz bins; at 1 s the Hann leakage of the faults' own lines at
+    k f_p is already 2e-13 m there) at most y_max_m in y_p and i_max_a in i_as. Before, a step ended on the
+    clamp's kink only by chance and crossed each jump with one of its RK4 stages: spall 1.26e-12 m and 1.26e-9 A,
+    missing tooth 1.54e-11 m and 6.7e-8 A."""
+    from cemg.cosim.cosim_master import run_scenario
+
+    from test_coupled import scenario
+    from test_kinks import SETTLE, _at, _lines
+
+    table = write_table(tmp_path / "fault.txt", apply_faults(HEALTHY, fault))
+    df = run_scenario(scenario("default", settle=SETTLE, duration=4.0, stiffness_table=str(table)), write=False,
+                      progress=False)
+    f_p, f_num, sp = _lines(df)
+    y, i = _at(sp["mechanical.y_p"], f_num), _at(sp["electrical.i_as"], f_num)
+    print(f"{fault}: f_num {f_num:.3f} Hz, y_p {y:.2e} m, i_as {i:.2e} A "
+          f"(the fault's own f_p line in y_p: {_at(sp['mechanical.y_p'], f_p):.2e} m)")
+    assert y <= y_max_m and i <= i_max_a
+
+
+@pytest.mark.slow
+def test_a_separating_spall_lines_converge_at_the_default_step(tmp_path):
+    """The lines a 20 um x 2 mm spall puts at f_p and 2 f_p (envelopes of y_p and i_as, bench/bench_faults.py's
+    spall) agree at the default 10 us with the run at 4 sub-steps (2.5 us) to 0.05 %: the strikes and rebounds
+    are integrated without a first-order error. Before the contact events were bracketed (docs/faults.md, "Kinks
+    and contact events") the default step was 0.41 % low in y_p and 0.69 % in i_as at f_p."""
+    from cemg.cosim.cosim_master import run_scenario
+
+    from test_coupled import scenario
+    from test_kinks import SETTLE, WINDOW, _at, _lines
+
+    table = write_table(tmp_path / "spall.txt", apply_faults(HEALTHY, ToothFaults(
+        spall_depth_m=20e-6, spall_length_m=2e-3, spall_position_m=0.0)))
+    amp = {}
+    for n in (1, 4):
+        df = run_scenario(scenario("default", settle=SETTLE, duration=WINDOW, stiffness_table=str(table),
+                                   n_substeps=n), write=False, progress=False)
+        f_p, _, sp = _lines(df)
+        amp[n] = np.array([_at(sp[col], k * f_p) for col in ("mechanical.y_p", "electrical.i_as") for k in (1, 2)])
+    dev = np.abs(amp[1] / amp[4] - 1)
+    print("10 us against 2.5 us, y_p f_p / 2 f_p, i_as f_p / 2 f_p:", " ".join(f"{100 * d:.3f} %" for d in dev))
+    assert np.all(dev < 5e-4)
+
+
 # ------------------------------------------------------------------ the Modelica package's C reader
 
 
