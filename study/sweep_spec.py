@@ -413,7 +413,8 @@ def parse_spec(doc: dict, source: str = "<string>", base_dir: str | Path = ".") 
         raise err("[report] transfer", f"= {transfer!r} must be true or false")
     return SweepSpec(source=source, scenario=scenario, grid={k: list(v) for k, v in grid.items()},
                      grids=tuple({k: list(v) for k, v in g.items()} for g in grids),
-                     grid_settings=tuple(_grid_noise(g, analysis, err) for g in grid_settings), **noise,
+                     grid_settings=tuple(_grid_noise(g, analysis, _grid_err(err, k) if len(grids) > 1 else err)
+                                         for k, g in enumerate(grid_settings)), **noise,
                      **analysis, simulation=dict(sim), dataset=dataset, output_dir=output_dir,
                      transfer=transfer)
 
@@ -452,12 +453,18 @@ def _grids_of(grid, err) -> tuple:
         raise err("[grid]", "must be a table of axes, or [[grid]] tables (several grids whose points are joined)")
     grids, settings = [], []
     for k, g in enumerate(grid):
-        def err_k(key, msg, k=k):
-            return err(key.replace("grid", f"grid[{k}]", 1) if key.startswith(("grid", "[grid")) else key, msg)
+        err_k = _grid_err(err, k)
         own = {key: g[key] for key in GRID_SETTINGS if key in g}
         grids.append(_grid_of({a: v for a, v in g.items() if a not in own}, err_k))
         settings.append(_grid_settings(own, err_k))
     return grids, settings
+
+
+def _grid_err(err, k: int):
+    """``err`` naming the keys of [[grid]] table number ``k`` as ``grid[k].key``."""
+    def err_k(key, msg):
+        return err(key.replace("grid", f"grid[{k}]", 1) if key.startswith(("grid", "[grid")) else key, msg)
+    return err_k
 
 
 def _grid_settings(own: dict, err) -> dict:
