@@ -71,6 +71,9 @@ def fault_transfer_cases(methods: pd.DataFrame, base: dict) -> dict:
         row = rows.loc[rows["fault_size"].idxmax()]
         knobs = {k: row[k] for k in _CASE_LABELS if k in row.index and not _missing(row[k])}
         knobs = {k: (v.item() if hasattr(v, "item") else v) for k, v in knobs.items()}
+        if "load" in row.index and isinstance(row["load"], str):   # the preset the map ran (its shipped table)
+            knobs.pop("gear_torque_Nm")
+            knobs["load"] = row["load"]
         for k in ("missing_tooth", "broken_tooth"):
             if k in knobs:
                 knobs[k] = bool(knobs[k])
