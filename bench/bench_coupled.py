@@ -1,7 +1,7 @@
 """Benchmark: the default job's co-simulation (1 s settling + 4 s logged = 500,000 communication steps
 of 10 us, both FMUs, the default scenario's 13 variables logged at every step of the 4 s) on one core
 (the process pins itself to ``--cpu``, as ``taskset -c 0`` does), with the project's master (compiled
-loop and Python reference loop, Gauss-Seidel as shipped, and the compiled loop in Jacobi) beside the
+loop and Python reference loop, Gauss-Seidel as shipped, and the compiled loop in Jacobi with zoh) beside the
 bare loop that only calls fmi2DoStep (``bench/bare_loop.py``, in C and in Python) and libcosim
 (libcosimpy) running the same two FMUs with the same parameters and connections, in the same run.
 
@@ -10,7 +10,7 @@ bare loop that only calls fmi2DoStep (``bench/bare_loop.py``, in C and in Python
 Prints the wall and CPU time of each (the master's includes its set-up: what ``cemg run`` waits for), per
 simulated second, its ratio to the bare C loop (the ratios move less than the absolute times on a
 shared machine), and how far apart the results are (libcosim's fixed-step algorithm steps every FMU on
-the values of the previous communication point, which is the master's Jacobi; Gauss-Seidel differs from
+the values of the previous communication point, which is the master's Jacobi with zoh; Gauss-Seidel differs from
 both by O(h)).
 """
 from __future__ import annotations
@@ -38,19 +38,22 @@ H_NS = 10_000  # 10 us
 TARGET_S_PER_S = 0.35  # issue 12: the default job's co-simulation at most 0.35 s wall per simulated second
 
 
-def scenario(settle: float, duration: float, algorithm: str = "gauss-seidel", loop: str = "compiled"):
+def scenario(settle: float, duration: float, algorithm: str = "gauss-seidel", loop: str = "compiled",
+             coupling: str | None = None):
+    """The default scenario with these windows (s), algorithm and loop; ``coupling`` None: the default's."""
     text = DEFAULT.read_text()
     sim = tomllib.loads(text)["simulation"]
     for old, new in ((f"settle_time_s = {sim['settle_time_s']}", f"settle_time_s = {settle}"),
                      (f"duration_s = {sim['duration_s']}", f"duration_s = {duration}"),
-                     ('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"\nloop = "{loop}"')):
+                     ('algorithm = "gauss-seidel"', f'algorithm = "{algorithm}"\nloop = "{loop}"' +
+                      ("" if coupling is None else f'\ncoupling = "{coupling}"'))):
         assert old in text, old
         text = text.replace(old, new)
     return parse_scenario(text, source=f"bench ({algorithm}, {loop} loop)", base_dir=DEFAULT.parent)
 
 
-def master_run(settle: float, duration: float, algorithm: str, loop: str):
-    sc = scenario(settle, duration, algorithm, loop)
+def master_run(settle: float, duration: float, algorithm: str, loop: str, coupling: str | None = None):
+    sc = scenario(settle, duration, algorithm, loop, coupling)
     t0 = clock()
     df = run_scenario(sc, write=False, progress=False)
     return clock() - t0, df, sc
@@ -133,13 +136,14 @@ def main(argv=None) -> int:
         w_gs = np.minimum(w_gs, wall)
         w_bare = np.minimum(w_bare, bare_compiled(sc, n))
     w_py, df_py, _ = master_run(args.settle, args.duration, "gauss-seidel", "python")
-    w_j, df_j, _ = master_run(args.settle, args.duration, "jacobi", "compiled")
+    # libcosim holds each value as received: the master's Jacobi with zoh is the same scheme
+    w_j, df_j, _ = master_run(args.settle, args.duration, "jacobi", "compiled", "zoh")
     same = all(np.array_equal(df_gs[c].to_numpy(), df_py[c].to_numpy()) for c in df_gs.columns)
     w_bare_py = bare_python(sc, n)
     print(f"  logged at every step of the {args.duration:g} s: {len(sc.log)} variables ({', '.join(sc.log)})")
     rows = [("bare fmi2DoStep loop, C (reference)", w_bare), ("bare fmi2DoStep loop, Python ctypes", w_bare_py),
             ("cemg master, compiled loop, Gauss-Seidel", w_gs), ("cemg master, Python loop, Gauss-Seidel", w_py),
-            ("cemg master, compiled loop, Jacobi", w_j)]
+            ("cemg master, compiled loop, Jacobi zoh", w_j)]
     try:
         w_lc, setup_lc, fetch_lc, lc = libcosim_run(simulated, sc)
         rows.append((f"libcosim {_libcosim_version()} (fixed step)", w_lc))

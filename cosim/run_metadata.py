@@ -69,7 +69,8 @@ def run_metadata(sc: Scenario, paths: dict, descriptions: dict, conversions: dic
         "format": "cemg-results-1", "scenario_file": sc.source, "scenario": sc.text, "seed": sc.seed,
         "step_s": h, "start_time_s": t0, "settle_time_s": sc.settle_time_s, "duration_s": sc.duration_s,
         "log_start_time_s": t0 + sc.n_settle * h, "algorithm": sc.algorithm, "order": sc.order,
-        "coupling": sc.coupling, "extrapolation_order": sc.extrapolation_order,
+        "coupling": sc.coupling,
+        "extrapolation_order": sc.extrapolation_order if sc.coupling == "extrapolate" else 0,  # zoh holds: order 0
         "connections": [f"{s} -> {t}" for t, s in sc.connections],
         "connection_units": {t: {"source": s, "source_unit": conversions[t].source_unit,
                                  "target_unit": conversions[t].target_unit, "factor": conversions[t].factor,

@@ -13,8 +13,8 @@ inputs, fixes the communication step and the windows, and lists the variables to
     seed = 0                 # recorded in the results for the downstream noise
     output = "results/healthy_25lb.parquet"   # relative to the scenario file
     loop = "compiled"        # the stepping loop: "compiled" (C, default) or "python" (the reference)
-    coupling = "zoh"         # exchanged Real values: "zoh" (held, default) or "extrapolate" (docs/coupling.md)
-    extrapolation_order = 2  # with "extrapolate": 0, 1 or 2 (polynomial over the last points)
+    coupling = "extrapolate" # exchanged Real values: "extrapolate" (default) or "zoh" (held; docs/coupling.md)
+    extrapolation_order = 2  # with "extrapolate": 0, 1 or 2 (polynomial over the last points; default 2)
     max_wall_s = 3600.0      # optional: wall-clock limit of the whole run (s); exceeded: the run fails
     max_step_wall_s = 10.0   # optional: wall-clock limit of one communication step (s), honoured by a
                              # supervised run (run_scenario(isolate=True), cemg simulate): a hung FMU fails
@@ -158,8 +158,9 @@ class Scenario:
     description: str = ""          # [simulation] description: free text
     output: Path | None = None
     loop: str = "compiled"                      # the master's stepping loop (LOOPS)
-    coupling: str = "zoh"                       # how exchanged Real values are set (COUPLINGS, docs/coupling.md)
-    extrapolation_order: int = 0                # polynomial order of "extrapolate" (EXTRAPOLATION_ORDERS)
+    coupling: str = "extrapolate"               # how exchanged Real values are set (COUPLINGS, docs/coupling.md)
+    extrapolation_order: int = 2                # polynomial order of "extrapolate" (EXTRAPOLATION_ORDERS);
+                                                # not read with "zoh"
     max_wall_s: float | None = None             # wall-clock limit of the run (s); None: none
     max_step_wall_s: float | None = None        # wall-clock limit of one communication step (s); None: none
     input_file: Path | None = None              # [inputs] file: time-varying inputs (cemg.cosim.inputs)
@@ -600,8 +601,10 @@ def _connection_override(source: str, target: str, table: dict):
 
 
 def _coupling(sc: Scenario, sim: dict) -> None:
-    """[simulation] coupling and extrapolation_order (docs/coupling.md); the order only with "extrapolate"."""
-    sc.coupling = sim.get("coupling", "zoh")
+    """[simulation] coupling and extrapolation_order (docs/coupling.md); the order only with "extrapolate".
+    The default is "extrapolate" at order 2, the scheme that meets 0.1 % of the fluctuating RMS of the default
+    scenario's y_p and T_e at 10 us (docs/coupling.md, "Measured"); "zoh" is what libcosim and OMSimulator do."""
+    sc.coupling = sim.get("coupling", "extrapolate")
     if sc.coupling not in COUPLINGS:
         raise sc.err("simulation.coupling", f"= {sc.coupling!r}; allowed: {list(COUPLINGS)}")
     if "extrapolation_order" in sim:
@@ -613,6 +616,8 @@ def _coupling(sc: Scenario, sim: dict) -> None:
         sc.extrapolation_order = order
     elif sc.coupling == "extrapolate":
         sc.extrapolation_order = 2
+    else:
+        sc.extrapolation_order = 0  # zoh holds the value as received: order 0 (the metadata says so)
 
 
 def _require_table(source: str, key: str, value) -> None:

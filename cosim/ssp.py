@@ -14,7 +14,7 @@ SSP 1.0, or SSP 2.0 on request (the same elements, the types named as SSP 2.0 na
   then replaces the unit conversion), so another tool applies the same map;
 * ``ssd:Units`` with the definitions of the connectors' units, ``ssd:DefaultExperiment`` (start time, stop
   time = start + settle + logged duration, and the step as libcosim's OSP annotation), and the settings SSP has no element for (step, settle time,
-  algorithm, order, seed, logged variables, labels) in an ``ssc:Annotation`` of type ``org.cemg.cosim``.
+  algorithm, order, coupling, seed, logged variables, labels) in an ``ssc:Annotation`` of type ``org.cemg.cosim``.
 
 The import validates the ``.ssd`` and each ``.ssv`` against the SSP 1.0 schemas (the files fmpy ships,
 ``fmpy.ssp.ssd.validate_tree``), or the SSP 2.0 ones (pyssp-standard) for ``version = "2.0"``, then reads an
@@ -24,7 +24,10 @@ their name), connections with their linear transformations, parameter bindings o
 files or inline ``ssv:ParameterValues``), and the annotation. The step is the caller's, else the
 annotation's, else libcosim's or OMSimulator's step annotation, else the smallest ``DefaultExperiment
 stepSize`` of the FMUs (:func:`_step`); without the annotation nothing is settled, the logged window is the
-``DefaultExperiment`` (or ends at the caller's stop time) and every output connector is logged. An input
+``DefaultExperiment`` (or ends at the caller's stop time) and every output connector is logged. The coupling
+is the annotation's, else the master's default (Gauss-Seidel, ``coupling = "extrapolate"`` at order 2,
+``docs/coupling.md``): SSP has no element for it, and libcosim and OMSimulator hold values (zoh, Jacobi), so
+an SSP run here agrees with theirs only when its scenario asks for the same scheme. An input
 that an SSP neither connects nor binds keeps its start value (SSP's semantics); a scenario must say so
 explicitly (``inputs = { x = "start" }``), and the imported scenario does.
 
@@ -207,6 +210,8 @@ def _settings(annotation, sc: Scenario, inputs_member: str | None) -> None:
     settings = _sub(annotation, "cemg:Simulation", step_s=_number(sc.step_s), start_time_s=_number(sc.start_time_s),
                     settle_time_s=_number(sc.settle_time_s), duration_s=_number(sc.duration_s),
                     algorithm=sc.algorithm, order=" ".join(sc.order), seed=sc.seed,
+                    coupling=sc.coupling,
+                    extrapolation_order=str(sc.extrapolation_order) if sc.coupling == "extrapolate" else None,
                     description=sc.description or None)
     for alias, spec in sc.fmus.items():
         for name in (n for n, v in spec.inputs.items() if v == KEEP_START):
@@ -691,6 +696,13 @@ def _read_settings(where: str, archive: _Archive, settings, fmus: dict, doc: dic
     for key, default in (("step_s", None), ("start_time_s", 0.0), ("settle_time_s", 0.0), ("duration_s", None)):
         sim[key] = _number_attr(where, settings, key, what, default)
     sim["algorithm"] = settings.get("algorithm", "gauss-seidel")
+    if settings.get("coupling") is not None:  # absent (an SSP written before it was recorded): the default
+        sim["coupling"] = settings.get("coupling")
+    if settings.get("extrapolation_order") is not None:
+        order = settings.get("extrapolation_order")
+        if not order.isdigit():
+            raise ScenarioError(f"{where}: {what}: extrapolation_order = {order!r} must be 0, 1 or 2")
+        sim["extrapolation_order"] = int(order)
     sim["order"] = settings.get("order", "").split() or list(fmus)
     seed = settings.get("seed", "0")
     if not seed.isdigit():

@@ -93,6 +93,7 @@ def test_affine_map_of_a_connection_reaches_the_target_in_both_loops(tmp_path, m
 
     monkeypatch.setattr(cosim_master, "_make_plan", plan_with_map)
     text = default_text(settle="0.0", duration="0.005").replace('"electrical.i_cs",', '"electrical.i_cs", "electrical.theta_m",')
+    text = text.replace('seed = 0', 'seed = 0\ncoupling = "zoh"')  # the received speed held over the step, as stated
     py, c = run_both(text, tmp_path)
     assert_same_bits(py, c)
     w_received = np.diff(c["electrical.theta_m"].to_numpy()) / H   # speed the motor used in step n -> n+1

@@ -254,7 +254,7 @@ def test_libcosim_runs_the_same_fmus():
     from bench_coupled import libcosim_run
 
     sc = scenario("default", settle=0.0, duration=0.1)
-    sc.algorithm = "jacobi"
+    sc.algorithm, sc.coupling = "jacobi", "zoh"  # libcosim holds each value as received: Jacobi with zoh
     df = run_scenario(sc, write=False, progress=False)
     _, _, _, lc = libcosim_run(0.1, sc)
     for col in ("mechanical.w_m", "mechanical.y_p", "electrical.i_as", "electrical.T_e"):

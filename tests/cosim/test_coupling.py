@@ -50,7 +50,7 @@ def test_weights_are_the_adams_coefficients():
 @pytest.mark.usefixtures("gear_fmu", "motor_fmu")
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_extrapolation_gives_the_same_bits_in_both_loops_and_order_0_is_zoh(algorithm):
-    zoh = run(default_text(algorithm=algorithm))
+    zoh = run(default_text(algorithm=algorithm, coupling='coupling = "zoh"'))
     assert same_bits(zoh, run(default_text(algorithm=algorithm, coupling='coupling = "extrapolate"\n'
                                                                           'extrapolation_order = 0')))
     for order in (1, 2):
@@ -81,7 +81,7 @@ def errors(coupling: str, steps=("2e-5", "1e-5")) -> list:
 def test_coupling_error_is_first_order_with_zoh_and_second_with_extrapolation():
     """Halving the step halves the error of zoh Gauss-Seidel (first order) and quarters that of the step
     mean of order 1 and 2 (second order); at 10 us order 2 is well below zoh."""
-    zoh = errors("")
+    zoh = errors('coupling = "zoh"')
     ex = {o: errors(f'coupling = "extrapolate"\nextrapolation_order = {o}') for o in (1, 2)}
     for k in range(2):
         assert 1.6 < zoh[0][k] / zoh[1][k] < 2.6, zoh
@@ -111,7 +111,9 @@ def test_initial_exchange_passes_values_through_direct_feedthrough(reference_fmu
     ft, src = reference_fmu("Feedthrough", fmi_version), reference_fmu("Dahlquist", fmi_version)
     others = [v.name for v in read_model_description(str(ft)).modelVariables
               if v.causality == "input" and v.name != "Float64_continuous_input"]
-    text = (f'[simulation]\nstep_s = 0.1\nduration_s = 1.0\norder = {order}\n'
+    # zoh: the feedthrough's output then equals the x it received, sample by sample (extrapolating, it would
+    # receive the step mean of the polynomial through the last x values instead)
+    text = (f'[simulation]\nstep_s = 0.1\nduration_s = 1.0\norder = {order}\ncoupling = "zoh"\n'
             f'[fmus.src]\nfmu = "{src}"\n[fmus.ft]\nfmu = "{ft}"\n'
             'inputs = { ' + ", ".join(f'{n} = "start"' for n in others) + ' }\n'
             '[connections]\n"ft.Float64_continuous_input" = "src.x"\n'
@@ -130,7 +132,8 @@ def test_initial_exchange_passes_values_through_direct_feedthrough(reference_fmu
      r"\[simulation\.extrapolation_order\] = 3; allowed: \[0, 1, 2\]$"),
     ('coupling = "extrapolate"\nextrapolation_order = 1.0',
      r"\[simulation\.extrapolation_order\] = 1\.0; allowed: \[0, 1, 2\]$"),
-    ('extrapolation_order = 1', r'\[simulation\.extrapolation_order\] is read only with coupling = "extrapolate"$'),
+    ('coupling = "zoh"\nextrapolation_order = 1',
+     r'\[simulation\.extrapolation_order\] is read only with coupling = "extrapolate"$'),
 ])
 def test_bad_coupling_options_are_one_line_errors(lines, message):
     with pytest.raises(ScenarioError, match=message) as exc:
@@ -178,7 +181,8 @@ def test_initial_rows_equal_libcosims_which_propagates(reference_fmu, tmp_path):
     assert ex.step(10) is not False  # samples at steps 0 .. 9: t0 and the first nine points after it
     others = [v.name for v in read_model_description(str(ft)).modelVariables
               if v.causality == "input" and v.name != "Float64_continuous_input"]
-    text = (f'[simulation]\nstep_s = 0.1\nduration_s = 1.0\nalgorithm = "jacobi"\n'
+    # libcosim holds each value as received (zoh), so the comparison sets zoh (the master's default extrapolates)
+    text = (f'[simulation]\nstep_s = 0.1\nduration_s = 1.0\nalgorithm = "jacobi"\ncoupling = "zoh"\n'
             f'[fmus.src]\nfmu = "{src}"\n[fmus.ft]\nfmu = "{ft}"\n'
             'inputs = { ' + ", ".join(f'{n} = "start"' for n in others) + ' }\n'
             '[connections]\n"ft.Float64_continuous_input" = "src.x"\n'
@@ -189,3 +193,41 @@ def test_initial_rows_equal_libcosims_which_propagates(reference_fmu, tmp_path):
         _, steps, values = obs.time_series_real_samples(index[a], vr[a][n], from_step=0, sample_count=11)
         assert list(steps) == list(range(10))
         np.testing.assert_array_equal(df[f"{a}.{n}"].to_numpy(), values)
+
+
+@pytest.mark.usefixtures("gear_fmu", "motor_fmu")
+def test_the_default_coupling_is_extrapolate_order_2_and_the_metadata_says_what_ran():
+    """A scenario that names no coupling runs Gauss-Seidel extrapolating at order 2 (the same bits as asking
+    for it, not those of zoh), and each run's metadata names the scheme and order it ran."""
+    default, zoh = run(default_text()), run(default_text(coupling='coupling = "zoh"'))
+    assert same_bits(default, run(default_text(coupling='coupling = "extrapolate"\nextrapolation_order = 2')))
+    assert not same_bits(default, zoh)
+    assert (default.attrs["metadata"]["coupling"], default.attrs["metadata"]["extrapolation_order"]) \
+        == ("extrapolate", 2)
+    assert (zoh.attrs["metadata"]["coupling"], zoh.attrs["metadata"]["extrapolation_order"]) == ("zoh", 0)
+
+
+def fluctuation_error_percent(df, ref) -> dict:
+    """Per signal, the RMS of df - ref in % of ref's fluctuating RMS (its RMS less its mean over the window),
+    as bench/bench_coupling.py measures it."""
+    np.testing.assert_allclose(df["time"].to_numpy(), ref["time"].to_numpy(), rtol=0, atol=1e-12)
+    out = {}
+    for s in ("mechanical.y_p", "electrical.T_e"):
+        r, x = ref[s].to_numpy(), df[s].to_numpy()
+        out[s] = 100 * np.sqrt(np.mean((x - r) ** 2)) / np.sqrt(np.mean((r - r.mean()) ** 2))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.usefixtures("gear_fmu", "motor_fmu")
+def test_default_scenario_is_within_0_1_percent_of_its_fluctuation_against_1_25_us():
+    """The default scenario as shipped (its default coupling at 10 us), after its 1 s settling and over 0.2 s,
+    is within 0.1 % of the fluctuating RMS of y_p and T_e of the same scenario at 1.25 us extrapolating at
+    order 2 (the reference a first-order zoh error does not spoil, docs/coupling.md); zoh, the former default,
+    is not (about 2 % of T_e's fluctuation)."""
+    ref = run(default_text(step="1.25e-6", settle="1.0", duration="0.2",
+                           coupling='coupling = "extrapolate"\nextrapolation_order = 2')).iloc[::8]
+    err = fluctuation_error_percent(run(default_text(settle="1.0", duration="0.2")), ref)
+    assert all(e < 0.1 for e in err.values()), err
+    zoh = fluctuation_error_percent(run(default_text(settle="1.0", duration="0.2", coupling='coupling = "zoh"')), ref)
+    assert zoh["electrical.T_e"] > 0.1, zoh

@@ -23,14 +23,15 @@ def _needs_gear(gear_fmu):
     """The motors drive the project's GearPair."""
 
 
-def scenario(fmu, torque, speed, connection=None, settle=0.1, duration=0.1, log=()):
+def scenario(fmu, torque, speed, connection=None, settle=0.1, duration=0.1, log=(), coupling=None):
     """GearPair driven by ``fmu``'s output ``torque``, which gets the gear's speed on its input ``speed``;
-    ``connection``: the TOML value of the torque connection (default ``"motor.<torque>"``)."""
+    ``connection``: the TOML value of the torque connection (default ``"motor.<torque>"``); ``coupling``: the
+    [simulation] coupling (default: the master's)."""
     logged = [f"mechanical.{v}" for v in ENERGY + ["W_param", "theta_m", "w_m"]] + [f"motor.{torque}", *log]
     connection = connection or f'"motor.{torque}"'
     return f"""
 [simulation]
-step_s = 1e-5
+step_s = 1e-5{"" if coupling is None else chr(10) + f'coupling = "{coupling}"'}
 settle_time_s = {settle}
 duration_s = {duration}
 order = ["mechanical", "motor"]
@@ -99,7 +100,8 @@ def test_fmi3_terminate_request_ends_the_run_and_keeps_the_rows(tmp_path, foreig
     the rows kept, and one notice naming the FMU and the time."""
     from cemg.cosim.results import read_results
 
-    text = scenario(foreign_fmus["py3"], "tau", "omega", settle=0.0, duration=0.01).replace(
+    # zoh: the motor holds the speed as received, so it asks in the step after the logged speed passed 120
+    text = scenario(foreign_fmus["py3"], "tau", "omega", settle=0.0, duration=0.01, coupling="zoh").replace(
         "w_m0 = 156.75", "w_m0 = 100.0").replace('fmu = "' + str(foreign_fmus["py3"]) + '"',
                                                   'fmu = "' + str(foreign_fmus["py3"]) + '"\nparameters = { omega_max = 120.0 }')
     with caplog.at_level(logging.WARNING, logger="cemg.cosim"):
@@ -116,7 +118,8 @@ def test_fmi3_terminate_request_ends_the_run_and_keeps_the_rows(tmp_path, foreig
 
 
 def test_c_motor_in_rpm_and_N_mm_is_converted_on_its_connections(tmp_path, foreign_fmus):
-    df = run(tmp_path, scenario(foreign_fmus["rpm"], "torque", "speed", log=("motor.speed",)))
+    # zoh: the motor's logged input is then exactly the gear's speed it received, converted
+    df = run(tmp_path, scenario(foreign_fmus["rpm"], "torque", "speed", log=("motor.speed",), coupling="zoh"))
     meta = df.attrs["metadata"]
     assert meta["warnings"] == []
     speed, torque = meta["connection_units"]["motor.speed"], meta["connection_units"]["mechanical.T_e"]
@@ -134,7 +137,8 @@ def test_c_motor_in_rpm_and_N_mm_is_converted_on_its_connections(tmp_path, forei
 def test_jacobi_converts_on_the_values_of_the_previous_communication_point(tmp_path, foreign_fmus):
     """Jacobi: every FMU steps, then all values are exchanged, so the speed the motor holds at a point is the
     gear's speed of the point before, in rpm."""
-    text = scenario(foreign_fmus["rpm"], "torque", "speed", settle=0.0, duration=0.005, log=("motor.speed",))
+    text = scenario(foreign_fmus["rpm"], "torque", "speed", settle=0.0, duration=0.005, log=("motor.speed",),
+                    coupling="zoh")  # the held value of the point before (extrapolating, a weighted sum of them)
     df = run(tmp_path, text.replace("step_s = 1e-5", 'step_s = 1e-5\nalgorithm = "jacobi"'))
     speed, w = df["motor.speed"].to_numpy(), df["mechanical.w_m"].to_numpy()
     np.testing.assert_allclose(speed[1:], w[:-1] / RPM, rtol=1e-14)

@@ -149,7 +149,9 @@ def test_jacobi_and_gauss_seidel_follow_their_definitions(tmp_path):
     text = GOOD.replace('"a.y_p", "b.T_e"', '"a.w_m", "b.theta_m"').replace("settle_time_s = 0.01", "settle_time_s = 0.0")
     h = 1e-5
     for algorithm, lag in (("gauss-seidel", 0), ("jacobi", 1)):
-        df = run_text(tmp_path, text.replace("step_s = 1e-5", f'step_s = 1e-5\nalgorithm = "{algorithm}"'))
+        # zoh: the definitions are of the value as received (extrapolating sets a weighted sum of the last ones)
+        df = run_text(tmp_path, text.replace("step_s = 1e-5", f'step_s = 1e-5\nalgorithm = "{algorithm}"\n'
+                                                               'coupling = "zoh"'))
         w_in = np.diff(df["b.theta_m"].to_numpy()) / h          # speed the motor used in step n -> n+1
         w_gear = df["a.w_m"].to_numpy()
         np.testing.assert_allclose(w_in[1:], w_gear[2 - lag:len(w_gear) - lag], rtol=1e-7, err_msg=algorithm)

@@ -96,3 +96,19 @@ def test_libcosim_runs_the_exported_archive_at_the_scenarios_step(tmp_path, scen
 
     ex = CosimExecution.from_ssp_file(str(export_ssp(scenario, tmp_path / "system.ssp")))
     assert ex.step(2) and ex.status().current_time == 2 * 10_000  # ns: two steps of the scenario's 1e-5 s
+
+
+@pytest.mark.parametrize("lines, coupling, order", [("", "extrapolate", 2), ('coupling = "zoh"', "zoh", 0),
+                                                   ('coupling = "extrapolate"\nextrapolation_order = 1',
+                                                    "extrapolate", 1)])
+def test_the_coupling_survives_the_export_and_runs_to_the_same_bits(tmp_path, scenario, lines, coupling, order):
+    """SSP has no element for the coupling: the org.cemg.cosim annotation carries it, so the archive runs the
+    scheme the scenario asked for (or the default it had) and gives the TOML run's bits."""
+    toml = tmp_path / "s.toml"
+    toml.write_text(scenario.read_text().replace('algorithm = "gauss-seidel"', f'algorithm = "gauss-seidel"\n{lines}'))
+    a = run_scenario(toml, write=False, progress=False)
+    b = run_scenario(export_ssp(toml, tmp_path / "s.ssp"), write=False, progress=False)
+    for df in (a, b):
+        assert (df.attrs["metadata"]["coupling"], df.attrs["metadata"]["extrapolation_order"]) == (coupling, order)
+    for column in a.columns:
+        np.testing.assert_array_equal(b[column].to_numpy(), a[column].to_numpy(), err_msg=column)

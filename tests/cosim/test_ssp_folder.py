@@ -195,7 +195,7 @@ def test_libcosim_runs_the_same_folder_like_the_project_jacobi_run(tmp_path, gea
 
     folder = flat_folder(tmp_path / "demo", gear_fmu, motor_fmu)
     with opened_ssp(folder, stop_time_s=STOP_S) as sc:
-        sc.algorithm = "jacobi"
+        sc.algorithm, sc.coupling = "jacobi", "zoh"  # libcosim's scheme: Jacobi, each value held as received
         ours = run_scenario(sc, write=False, progress=False)
     log_output_level(CosimLogLevel.ERROR)
     ex = CosimExecution.from_ssp_file(str(folder))
