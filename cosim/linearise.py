@@ -4,6 +4,9 @@ Method (docs/linearised_model.md):
 
 1. The scenario's FMUs are started and stepped by the master's rule (fixed step ``h``, Gauss-Seidel in
    ``order`` or Jacobi, inputs held over the step) to the end of the settling time: the operating point.
+   The inputs are held as received ("zoh") whatever the scenario's ``coupling``: the model is that of the
+   zoh co-simulation, which differs from the default extrapolating run by the coupling error of
+   ``docs/coupling.md`` (0.13 % of y_p's and 2.2 % of T_e's fluctuation at 10 us on the default scenario).
    The steady state of this drive is a periodic orbit (50 Hz supply in abc coordinates, mesh stiffness
    turning with the pinion), not an equilibrium, so "the linear model" is the linearisation along that orbit.
 2. Each FMU's state is saved there (``fmi2GetFMUstate``). FMI 2.0 co-simulation gives no access to the

@@ -27,7 +27,8 @@ fmu = "InductionMotor"
 
 def run(brake: str | None, duration: float = DURATION, extra_log=()):
     """The default drive with the gear's load as the GearPair's parameter (brake None) or from a Brake FMU
-    with the given parameters."""
+    with the given parameters; zoh, so that a constant brake torque reaches the gear as its very bits
+    (extrapolated, it is w0*x + w1*x + w2*x, rounded)."""
     if brake is None:
         gear = '[fmus.mechanical]\nfmu = "GearPair"\nparameters = { T_L = 2.825, w_m0 = 156.71 }\n'
         order, extra = '["mechanical", "electrical"]', ""
@@ -39,6 +40,7 @@ def run(brake: str | None, duration: float = DURATION, extra_log=()):
 [simulation]
 step_s = {H}
 duration_s = {duration}
+coupling = "zoh"
 order = {order}
 {gear}{MOTOR}{'"mechanical.T_L" = "brake.T_L"' + chr(10) + '"brake.w_g" = "mechanical.w_g"' if brake else ""}
 {extra}

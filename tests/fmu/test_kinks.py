@@ -194,8 +194,9 @@ def test_converges_to_the_fine_step_monolithic_reference_at_least_as_well():
     ref = coupled_rk4(gp, MotorParams(), n * r, H / r)
     dist = {}
     for split in (False, True):
-        df = run_scenario(scenario("default", settle=0.0, duration=n * H, split_at_kinks=split), write=False,
-                          progress=False)
+        sc = scenario("default", settle=0.0, duration=n * H, split_at_kinks=split)
+        sc.coupling = "zoh"  # the coupling error this test's claim is about (the default extrapolation's is smaller)
+        df = run_scenario(sc, write=False, progress=False)
         dist[split] = {key: np.sqrt(np.mean((df[col].to_numpy()[1:] - ref[key][r - 1::r][:n - 1]) ** 2))
                        for col, key in (("mechanical.y_p", "y_p"), ("electrical.i_as", "i_as"))}
     print(f"RMS distance to the monolithic reference: off {dist[False]}, on {dist[True]}")

@@ -27,13 +27,15 @@ VOLTAGES = ("v_as", "v_bs", "v_cs", "vq_as", "vq_bs", "vq_cs")
 def run(motor: str, settle: float, duration: float, grid: str = "", motor_parameters: str = "",
         connect=VOLTAGES, log=("T_e", "i_as", "i_bs", "i_cs"), w_m: float = W_M, step: float = H):
     """The motor at the prescribed speed w_m (rad/s), alone (InductionMotor) or fed by a Grid (InductionMotorV),
-    with the communication step `step` (s)."""
+    with the communication step `step` (s); zoh: InductionMotorV holds (v, vq) as the sinusoid through the
+    values at the step's start (docs/fmu_interface.md), which an extrapolated step mean would shift."""
     fed = motor == "InductionMotorV"
     unconnected = [v for v in VOLTAGES if v not in connect] if fed else []
     inputs = ", ".join([f"w_m = {w_m!r}"] + [f'{v} = "start"' for v in unconnected])
     text = f"""
 [simulation]
 step_s = {step}
+coupling = "zoh"
 settle_time_s = {settle}
 duration_s = {duration}
 order = ["electrical", "grid"]
@@ -174,7 +176,10 @@ def test_shipped_dol_grid_equals_dol():
     """study/scenarios/dol_grid.toml (Grid + InductionMotorV + GearPair) against dol.toml (InductionMotor on its
     internal supply + GearPair), the first 0.05 s of the coupled drive: the same currents, torque and speeds."""
     grid = run_scenario(shortened("dol_grid"), progress=False, write=False)
-    dol = run_scenario(shortened("dol"), progress=False, write=False)
+    dol = shortened("dol")
+    assert grid.attrs["metadata"]["coupling"] == "zoh"  # dol_grid.toml holds the voltages (InductionMotorV's hold)
+    dol.coupling = "zoh"  # the same coupling on the motor-gear link, or the two drives differ by its error
+    dol = run_scenario(dol, progress=False, write=False)
     for q in ("electrical.i_as", "electrical.T_e", "mechanical.w_m", "mechanical.y_p"):
         assert rel_rms(grid[q].to_numpy(), dol[q].to_numpy()) < 1e-9, q
 
