@@ -8,11 +8,11 @@ the mesh ripple; about 3 minutes on one core.)
 
 For each scheme it prints the error of y_p and of T_e in % of the reference's fluctuating RMS (the RMS of
 the signal less its mean over the logged window), the difference taken at the 10 us points (every 8th
-reference row), against two references at 1.25 us: zoh Gauss-Seidel (today's scheme, whose own first-order
+reference row), against two references at 1.25 us: zoh Gauss-Seidel (the former default, whose own first-order
 error is an eighth of its error at 10 us) and Gauss-Seidel extrapolating at order 2; the wall and CPU time
 per simulated second (compiled loop, the best of ``--repeat``, the schemes run in turn) and their ratio to
-today's default (zoh Gauss-Seidel at 10 us); and the run's own coupling-error estimate (metadata
-``coupling_error`` of the connection to mechanical.T_e, in N.m).
+the former default (zoh Gauss-Seidel at 10 us; the default is now extrapolation at order 2); and the run's
+own coupling-error estimate (metadata ``coupling_error`` of the connection to mechanical.T_e, in N.m).
 """
 from __future__ import annotations
 
