@@ -21,7 +21,8 @@ The import validates the ``.ssd`` and each ``.ssv`` against the SSP 1.0 schemas 
 ``.ssp`` made here or elsewhere into a ``Scenario`` (its text is the equivalent TOML, recorded in the
 results): components (FMUs only; nested systems, system connectors and parameter mappings are refused with
 their name), connections with their linear transformations, parameter bindings of the components (``.ssv``
-files or inline ``ssv:ParameterValues``), and the annotation. The step is the caller's, else the
+files or inline ``ssv:ParameterValues``) and of the system (names ``<component>.<variable>``,
+:func:`_read_system_bindings`), and the annotation. The step is the caller's, else the
 annotation's, else libcosim's or OMSimulator's step annotation, else the smallest ``DefaultExperiment
 stepSize`` of the FMUs (:func:`_step`); without the annotation nothing is settled, the logged window is the
 ``DefaultExperiment`` (or ends at the caller's stop time) and every output connector is logged. The coupling
@@ -595,11 +596,8 @@ def _read_ssd(where: str, archive: _Archive, step_s: float | None, stop_time_s: 
     if system.find("ssd:Connectors", NS) is not None and len(system.find("ssd:Connectors", NS)):
         raise ScenarioError(f"{where}: system {system.get('name')!r} has its own connectors; only a flat system "
                             f"of FMU components can be run")
-    for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
-        if binding.get("source") or binding.find(".//ssv:Parameter", NS) is not None:
-            raise ScenarioError(f"{where}: system {system.get('name')!r} has a parameter binding of its own; only the "
-                                f"components' parameter bindings are supported (bind the values on the components)")
     fmus, outputs = _read_components(where, archive, system)
+    _read_system_bindings(where, archive, system, fmus)
     doc = {"simulation": {}, "fmus": {}, "connections": _read_connections(where, system), "log": {}}
     settings = root.find(f"ssd:Annotations/ssc:Annotation[@type='{ANNOTATION_TYPE}']/cemg:Simulation", NS)
     if settings is not None:
@@ -617,6 +615,33 @@ def _read_ssd(where: str, archive: _Archive, step_s: float | None, stop_time_s: 
     set_window(doc["simulation"], where, step_s, stop_time_s, step_from)
     _check_step_hints(where, system, doc["simulation"]["step_s"])
     return doc, keep_start, fmus, root.get("version")
+
+
+def _read_system_bindings(where: str, archive: _Archive, system, fmus: dict) -> None:
+    """The system's own ssd:ParameterBindings into its components' values (``fmus[alias]["values"]``).
+
+    A binding on an SSP system names what it sets relative to that system: its own (parameter) connectors,
+    which reach the components through connections, or, by dotted names, the connectors of its elements. A
+    flat system without connectors (the only kind run here) leaves the dotted form, the one OMSimulator
+    writes for values set on the system: ``<component>.<variable>``, a variable of one of the system's
+    components. Any other name, and a value bound both here and on the component (which one wins is not
+    what this reader should guess), is refused in one line."""
+    name = system.get("name")
+    owner = f"system {name!r}"
+    for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
+        for key, (value, unit) in _binding_values(where, archive, binding, name, owner).items():
+            alias, dot, variable = key.partition(".")
+            if not dot or not variable or alias not in fmus:
+                raise ScenarioError(f"{where}: {owner}: parameter binding {key!r} names no component's variable; "
+                                    f"allowed: <component>.<variable> with a component of {sorted(fmus)} (a system "
+                                    f"connector's parameter is not supported)")
+            values = fmus[alias].setdefault("values", {})
+            if variable in values:
+                raise ScenarioError(f"{where}: {owner}: parameter {key!r} is bound on the system and on component "
+                                    f"{alias!r}; bind it once")
+            if isinstance(value, str):
+                value = _archived_string(where, archive, alias, variable, value, Path(fmus[alias]["path"]))
+            values[variable] = (value, unit)
 
 
 def _read_components(where: str, archive: _Archive, system) -> tuple[dict, list]:
@@ -978,18 +1003,20 @@ def _split_values(where: str, alias: str, spec: dict) -> dict:
     return out
 
 
-def _binding_values(where: str, archive: _Archive, binding, alias: str) -> dict:
-    """name -> (value, unit) of one ssd:ParameterBinding (an .ssv file or inline ssv:ParameterValues)."""
+def _binding_values(where: str, archive: _Archive, binding, alias: str, owner: str | None = None) -> dict:
+    """name -> (value, unit) of one ssd:ParameterBinding (an .ssv file or inline ssv:ParameterValues) of the
+    component ``alias`` (``owner``: who binds, for the messages; default the component)."""
+    owner = owner or f"component {alias!r}"
     if binding.get("type", "application/x-ssp-parameter-set") != "application/x-ssp-parameter-set":
-        raise ScenarioError(f"{where}: component {alias!r}: a parameter binding of type {binding.get('type')!r} is not "
+        raise ScenarioError(f"{where}: {owner}: a parameter binding of type {binding.get('type')!r} is not "
                             f"supported (only SSV parameter sets, application/x-ssp-parameter-set)")
     if binding.find("ssd:ParameterMapping", NS) is not None:
-        raise ScenarioError(f"{where}: component {alias!r}: parameter mappings (.ssm) are not supported")
+        raise ScenarioError(f"{where}: {owner}: parameter mappings (.ssm) are not supported")
     if binding.get("sourceBase", "SSD") != "SSD":
-        raise ScenarioError(f"{where}: component {alias!r}: a parameter binding with sourceBase = "
+        raise ScenarioError(f"{where}: {owner}: a parameter binding with sourceBase = "
                             f"{binding.get('sourceBase')!r} (a file inside the FMU) is not supported")
     if binding.get("source"):
-        what = f"component {alias!r} parameter binding"
+        what = f"{owner} parameter binding"
         ssv = archive.extract(archive.member(binding.get("source"), what), what)
         pset = _parse_xml(where, ssv, "SystemStructureParameterValues.xsd")
     else:
@@ -1003,14 +1030,14 @@ def _binding_values(where: str, archive: _Archive, binding, alias: str) -> dict:
         if prefix and name.startswith(prefix):
             name = name[len(prefix):]
         if name in out:
-            raise ScenarioError(f"{where}: component {alias!r}: parameter {name!r} is given twice in one binding")
+            raise ScenarioError(f"{where}: {owner}: parameter {name!r} is given twice in one binding")
         value = next(iter(p), None)
         if value is None:
-            raise ScenarioError(f"{where}: component {alias!r}: parameter {name!r} has no value element")
+            raise ScenarioError(f"{where}: {owner}: parameter {name!r} has no value element")
         kind, text = value.tag.split("}")[1], value.get("value")
         kind = SSV_KINDS.get(kind, kind)  # SSP 2.0 names its types as FMI 3.0 does
         if kind in ("Integer", "Real") and text is not None and len(text.split()) > 1:
-            raise ScenarioError(f"{where}: component {alias!r}: parameter {name!r} is an array (SSP 2.0); only "
+            raise ScenarioError(f"{where}: {owner}: parameter {name!r} is an array (SSP 2.0); only "
                                 f"scalar values are supported")
         try:
             if kind == "Real":
@@ -1027,8 +1054,8 @@ def _binding_values(where: str, archive: _Archive, binding, alias: str) -> dict:
             elif kind == "String":
                 out[name] = (text, None)
             else:
-                raise ScenarioError(f"{where}: component {alias!r}: parameter {name!r} of type {kind} is not supported")
+                raise ScenarioError(f"{where}: {owner}: parameter {name!r} of type {kind} is not supported")
         except (TypeError, ValueError) as exc:
-            raise ScenarioError(f"{where}: component {alias!r}: parameter {name!r}: ssv:{kind} value {text!r} "
+            raise ScenarioError(f"{where}: {owner}: parameter {name!r}: ssv:{kind} value {text!r} "
                                 f"cannot be read ({exc})") from None
     return out

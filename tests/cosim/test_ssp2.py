@@ -219,13 +219,13 @@ def test_an_ssp_written_by_omsimulator_runs_as_it_is_like_the_toml(tmp_path, gea
 
 
 def test_a_parameter_binding_of_the_system_itself_is_one_line(tmp_path, gear_fmu, motor_fmu):
-    """OMSimulator binds values set on the system (``setValue("default.x", ...)``) at the system; this master
-    binds only components' values, and refuses rather than drop them."""
+    """A binding on the system whose names are the component's own (``V_ll``, not ``electrical.V_ll``) names no
+    component's variable: refused rather than dropped (the dotted form runs: test_ssp_system_bindings.py)."""
     pytest.importorskip("pyssp_standard")
     ssp, _ = omsimulator_ssp(tmp_path / "model.ssp", {"mechanical": gear_fmu, "electrical": motor_fmu})
     with zipfile.ZipFile(ssp) as zf:
         m = {i.filename: zf.read(i) for i in zf.infolist()}
     m = with_ssd(m, '<ssd:System name="default">', '<ssd:System name="default"><ssd:ParameterBindings>'
                  '<ssd:ParameterBinding source="resources/electrical.ssv"/></ssd:ParameterBindings>')
-    with pytest.raises(ScenarioError, match="system 'default' has a parameter binding of its own"):
+    with pytest.raises(ScenarioError, match="system 'default': parameter binding 'V_ll' names no component's variable"):
         load_ssp(pack(tmp_path / "bad.ssp", m), tmp_path / "w")
