@@ -167,6 +167,9 @@ def remove_line(current, fs, *, supply_freq_hz):
     if not (np.isscalar(supply_freq_hz) and np.isfinite(supply_freq_hz) and 0 < supply_freq_hz < fs / 2):
         raise ValueError(f"supply_freq_hz must be a frequency in (0, fs/2) Hz (got {supply_freq_hz!r})")
     w = 2 * np.pi * supply_freq_hz * np.arange(a.size) / fs
-    basis = np.column_stack([np.ones(a.size), np.cos(w), np.sin(w)])
-    coef, *_ = np.linalg.lstsq(basis, a, rcond=None)
-    return a - basis @ coef, float(np.hypot(coef[1], coef[2]))
+    cols = (np.ones(a.size), np.cos(w), np.sin(w))
+    # least squares by its 3 x 3 normal equations: the columns are nearly orthogonal over the record's many
+    # supply periods, so the system is well conditioned, and dot products cost a fraction of np.linalg.lstsq's
+    # SVD of the N x 3 matrix (a tenth of a current record's methods)
+    coef = np.linalg.solve(np.array([[np.dot(u, v) for v in cols] for u in cols]), np.array([np.dot(u, a) for u in cols]))
+    return a - (coef[0] + coef[1] * cols[1] + coef[2] * cols[2]), float(np.hypot(coef[1], coef[2]))

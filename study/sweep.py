@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import json
 import math
 import os
 import shutil
@@ -630,6 +631,24 @@ TERMINAL_VOLTAGES = ("v_as_t", "v_bs_t", "v_cs_t")
 
 
 def _phases_of(run_path: str, meta: dict, column: str) -> tuple:
+    """(phases, R_s ohm, P): :func:`_read_phases` once per run file and channel in a worker (the tasks of one
+    point come one after another: each read, and the internal supply's three cosines, cost a tenth of a
+    current task). The arrays are read-only, so no task can change what the next one reads."""
+    st = Path(run_path).stat()
+    return _cached_phases(str(run_path), column, st.st_mtime_ns, st.st_size, json.dumps(meta, sort_keys=True,
+                                                                                        default=str))
+
+
+@lru_cache(maxsize=1)
+def _cached_phases(run_path: str, column: str, mtime_ns: int, size: int, meta_json: str) -> tuple:
+    phases, r_s, poles = _read_phases(run_path, json.loads(meta_json), column)
+    if phases is not None:
+        for v in phases.values():
+            v.setflags(write=False)
+    return phases, r_s, poles
+
+
+def _read_phases(run_path: str, meta: dict, column: str) -> tuple:
     """(phases, R_s ohm, P) of a current channel ``column`` ("alias.i_as"): the phase records of its motor FMU
     as the run logged them, for :func:`cemg.analysis.pipeline.analyse_methods`; ``(None, None, None)`` where the
     run cannot give them (never a guess: the three-phase methods then give NaN).
