@@ -521,18 +521,24 @@ class Case(_ToothFaultFields):
         return path
 
 
-@lru_cache(maxsize=32)
 def _parameter_start(fmu: str, variable: str) -> float | None:
     """The start value of a shipped FMU's parameter (its model description), or None where the FMU or the
     variable is not shipped (a user's FMU, or a path: the label is then left out)."""
-    from cemg.fmus.builder import fmu_path
+    from cemg.fmus.builder import ensure_fmu, is_project_fmu
+
+    if not is_project_fmu(fmu):   # a user's FMU or a path: no shipped default to state
+        return None
+    path = ensure_fmu(fmu)        # built once into the cache, as the run will use it
+    st = path.stat()
+    return _start_in(str(path), st.st_mtime_ns, variable)
+
+
+@lru_cache(maxsize=32)
+def _start_in(path: str, mtime_ns: int, variable: str) -> float | None:
+    """The start value of ``variable`` in the FMU at ``path`` (read once per file version)."""
     from fmpy import read_model_description
 
-    try:
-        md = read_model_description(str(fmu_path(fmu)))
-    except Exception:   # noqa: BLE001 - not a shipped FMU name: no default to state
-        return None
-    for v in md.modelVariables:
+    for v in read_model_description(path).modelVariables:
         if v.name == variable and v.start is not None:
             return float(v.start)
     return None

@@ -201,10 +201,10 @@ def main(argv=None) -> int:
                                                      "(default: an embedded LocalCluster of --workers processes)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--map", nargs="?", const=MAP_SWEEP, default=None, metavar="SPEC",
-                   help=f"run the detectability map instead: the shipped sweep spec {MAP_SWEEP} (cemg specs "
-                        f"{MAP_SWEEP} prints it), v2 (the map over fault types and conditions, "
-                        f"{MAP_VERSIONS['v2']}), or SPEC, a shipped name or a spec file; output folder from the "
-                        "spec's [output] dir unless --output-dir is given (cemg docs detectability_map)")
+                   help=f"the map (cemg docs detectability_map) instead: the shipped sweep "
+                        f"spec {MAP_SWEEP} (cemg specs {MAP_SWEEP} prints it), v2 (the map over fault types and "
+                        f"conditions, {MAP_VERSIONS['v2']}), or SPEC, a shipped name or a spec file; output "
+                        "folder from the spec's [output] dir unless --output-dir is given")
     argv = sys.argv[1:] if argv is None else list(argv)
     a = p.parse_args(argv)
     if a.map:

@@ -150,7 +150,7 @@ def test_a_methods_sweep_with_channels_named_by_variable_is_refused_before_it_ru
     doc = {"sweep": {"scenario": "default"}, "grid": {"crack_percent": [0]},
            "analysis": {"channels": ["mechanical.y_p"], "methods": True, "chain": False}}
     spec = parse_spec(doc, source="list.toml")
-    point = SimpleNamespace(values={"crack_percent": 0}, run_key="0" * 64, labels={})
+    point = SimpleNamespace(values={"crack_percent": 0}, run_key="0" * 64, labels={}, settings={})
     with pytest.raises(MethodRegistryError, match=r"list.toml: analysis.channels .*name = 'mechanical.y_p'; "
                                                   r"allowed \['vibration', 'current'\]"):
         plan_tasks(spec, [point])
