@@ -8,15 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import tomli_w
 
 from cemg.cosim.cosim_master import run_scenario
-from cemg.cosim.scenario import parse_scenario
 
+from shipped_scenarios import SCENARIOS, scenario  # noqa: F401 - test_kinks and test_faults import it too
 from reference_models import (GearParams, MotorParams, coupled_rk4, gear_initial_state, resolve_table_spec,
                               stored_energy)
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "study" / "scenarios"
 H = 1e-5
 F_S = 50.0
 Z_P, Z_G = 19, 48
@@ -24,18 +22,6 @@ ENERGY_LOG = ["electrical.E_in", "electrical.E_cu", "electrical.W_mag", "electri
               "mechanical.E_Te", "mechanical.E_load", "mechanical.E_bearing", "mechanical.E_mesh_damp",
               "mechanical.E_shaft_damp", "mechanical.E_visc", "mechanical.E_fric", "mechanical.W_param",
               "mechanical.E_kin", "mechanical.E_pot", "mechanical.E_balance"]
-
-
-def scenario(name: str, settle: float | None = None, duration: float | None = None, extra_log=(), **mech):
-    """A shipped scenario with the windows, the logged variables or mechanical parameters changed."""
-    doc = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
-    if settle is not None:
-        doc["simulation"]["settle_time_s"] = settle
-    if duration is not None:
-        doc["simulation"]["duration_s"] = duration
-    doc["fmus"]["mechanical"].setdefault("parameters", {}).update(mech)
-    doc["log"]["variables"] += [v for v in extra_log if v not in doc["log"]["variables"]]
-    return parse_scenario(tomli_w.dumps(doc), source=f"{name} (test)", base_dir=SCENARIOS)
 
 
 def spectrum(x, fs=1 / H):

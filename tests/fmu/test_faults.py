@@ -355,7 +355,7 @@ def test_spall_kinks_keep_the_numerical_line_out(tmp_path):
     leakage is as large as the limit)."""
     from cemg.cosim.cosim_master import run_scenario
 
-    from test_coupled import scenario
+    from shipped_scenarios import scenario
     from test_kinks import SETTLE, WINDOW, _at, _lines
 
     table = write_table(tmp_path / "spall.txt", apply_faults(HEALTHY, ToothFaults(
@@ -389,7 +389,7 @@ def test_contact_loss_leaves_no_numerical_line(tmp_path, fault, y_max_m, i_max_a
     missing tooth 1.54e-11 m and 6.7e-8 A."""
     from cemg.cosim.cosim_master import run_scenario
 
-    from test_coupled import scenario
+    from shipped_scenarios import scenario
     from test_kinks import SETTLE, _at, _lines
 
     table = write_table(tmp_path / "fault.txt", apply_faults(HEALTHY, fault))
@@ -410,7 +410,7 @@ def test_a_separating_spall_lines_converge_at_the_default_step(tmp_path):
     and contact events") the default step was 0.41 % low in y_p and 0.69 % in i_as at f_p."""
     from cemg.cosim.cosim_master import run_scenario
 
-    from test_coupled import scenario
+    from shipped_scenarios import scenario
     from test_kinks import SETTLE, WINDOW, _at, _lines
 
     table = write_table(tmp_path / "spall.txt", apply_faults(HEALTHY, ToothFaults(

@@ -21,7 +21,7 @@ from cemg.stiffness.table_file import REFERENCE_DIR, kink_angles, read_table
 
 from fmu_driver import Extracted, Instance
 from reference_models import GearParams, MotorParams, coupled_rk4, gear_rk4, resolve_table_spec
-from test_coupled import scenario
+from shipped_scenarios import scenario
 
 H = 1e-5
 Z_P = 19
