@@ -452,7 +452,8 @@ def downsample(table, step: int):
     n = table.n_points // step
     return StiffnessTable(theta_p=2 * np.pi * np.arange(n) / n, k_mesh=table.k_mesh[:n * step:step].copy(),
                           k_pairs=table.k_pairs[:n * step:step].copy(), s_pairs=table.s_pairs[:n * step:step].copy(),
-                          header=dict(table.header))
+                          header=dict(table.header),
+                          e_pairs=None if table.e_pairs is None else table.e_pairs[:n * step:step].copy())
 
 
 def table_rows(table) -> np.ndarray:
@@ -479,6 +480,36 @@ def reduced_stiffness_source(kab: np.ndarray, name: str = "Stiffness", k_mean: f
     parameter Real Kab[:, 3] = {modelica_matrix(kab)};
   equation
     (K, dK, a, b) = CEMG.MeshStiffness.interpolate(Kab, theta_p);
+    k = {{0}}; dk = {{0}}; e = {{0}}; de = {{0}}; sg = {{0}}; ss = {{0}};
+  end {name};
+"""
+
+
+def pair_rows(table) -> np.ndarray:
+    """k_1..k_n, e_1..e_n, sgn(s_1)..sgn(s_n), sgn(s_1) s_1..sgn(s_n) s_n per row of a StiffnessTable, row n
+    repeating row 0: what the FMU's reader keeps per pair for a v2 table (cemg_stiffness_table.c) and
+    CEMG.MeshStiffness.pairRows computes."""
+    k, s = np.asarray(table.k_pairs, float), np.asarray(table.s_pairs, float)
+    e = np.asarray(table.deviations, float)
+    sg = np.sign(s)
+    p = np.hstack([k, e, sg, sg * s])
+    return np.vstack([p, p[:1]])
+
+
+def pair_stiffness_source(table, name: str = "Stiffness") -> str:
+    """reduced_stiffness_source with the per-pair rows too (CEMG.MeshStiffness.interpolatePairs), for a table with
+    profile deviations: what CEMG.MeshStiffness.Table(version = 2) computes, the rows given as literals."""
+    kab, p = reduce_rows(table), pair_rows(table)
+    n = table.n_pairs
+    deviations = "true" if table.has_deviations else "false"
+    return f"""  model {name}
+    extends CEMG.MeshStiffness.PartialMeshStiffness(final k_mean = {float(np.mean(kab[:-1, 0]))!r}, crack_level = 0,
+      final n_pairs = {n}, final deviations = {deviations});
+    parameter Real Kab[:, 3] = {modelica_matrix(kab)};
+    parameter Real P[:, {4 * n}] = {modelica_matrix(p)};
+  equation
+    (K, dK, a, b) = CEMG.MeshStiffness.interpolate(Kab, theta_p);
+    (k, dk, e, de, sg, ss) = CEMG.MeshStiffness.interpolatePairs(P, theta_p);
   end {name};
 """
 

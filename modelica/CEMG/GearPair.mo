@@ -104,6 +104,8 @@ protected
   final parameter Real alpha(unit="rad") = pressure_angle*pi/180 "Pressure angle";
   final parameter Real tan_alpha = tan(alpha);
   final parameter Real m_e(unit="kg") = m_p*m_g/(m_p + m_g) "Equivalent mass of the mesh";
+  final parameter Boolean pairs = stiffness.deviations
+    "Per-pair contact: the table holds profile deviations e_i (docs/faults.md, The equations)";
 
   MeshStiffness stiffness(
     fileName=stiffness_table, Z_p=Z_p, Z_g=Z_g, module=module, pressure_angle=pressure_angle,
@@ -123,6 +125,11 @@ protected
   parameter Real e_r0(unit="m", fixed=false) "Runout at the start (theta_g from the undeformed mesh, as the FMU)";
   parameter Real T_s0(unit="N.m", fixed=false) "Static shaft torque";
   parameter Real E_stored0(unit="J", fixed=false) "Stored energy at the start";
+  // the start with per-pair contact (a table with deviations): the FMU's static_deflection and its friction rounds
+  parameter Real N_pairs0(unit="N", fixed=false) "Static mesh force with per-pair contact";
+  parameter Real a_pairs0(unit="1", fixed=false) "Friction share of the loaded pairs at the start";
+  parameter Real b_pairs0(unit="m", fixed=false) "Friction arm share of the loaded pairs at the start";
+  parameter Real delta_pairs0(unit="m", fixed=false) "Static mesh deflection with per-pair contact";
 
   Real v_xp(unit="m/s") "der(x_p)";
   Real v_yp(unit="m/s") "der(y_p)";
@@ -135,17 +142,31 @@ protected
   Real de_r(unit="m/s") "Rate of e_r";
   Real M_p(unit="N.m") "Friction moment on the pinion";
   Real M_g(unit="N.m") "Friction moment on the gear";
+  Real F_el(unit="N") "Elastic mesh force: K d_e, or sum k_i max(d_i, 0) with per-pair contact";
+  Real f_a(unit="1") "Friction share of the force in contact";
+  Real f_b(unit="m") "Friction arm share of the force in contact";
+  Real Kd2(unit="J") "Twice the mesh's potential energy: K d_e^2, or sum k_i max(d_i, 0)^2";
+  Real F_pairs(unit="N") "sum k_i max(d_i, 0), d_i = delta - e_i - e_r (per-pair contact)";
+  Real K_c(unit="N/m") "Stiffness of the pairs in contact (per-pair contact)";
+  Real a_pairs(unit="1") "Friction share of the pairs in contact";
+  Real b_pairs(unit="m") "Friction arm share of the pairs in contact";
+  Real Kd2_pairs(unit="J") "sum k_i max(d_i, 0)^2";
+  Real P_pairs(unit="W") "Power of the time-varying mesh with per-pair contact (the rate of W_param)";
 
 initial equation
   K_0 = stiffness.K;
   a_0 = stiffness.a;
   b_0 = stiffness.b;
   arm_0 = r_bg + mu*(r_bg*tan_alpha*a_0 - b_0);
-  N_0 = if not start_static then 0 elseif T_g0 >= 0 then T_g0/arm_0 else T_g0/r_bg;
-  F_0 = if start_static and T_g0 >= 0 then mu*N_0*a_0 else 0;
-  M_p0 = if start_static and T_g0 >= 0 then mu*N_0*(r_bp*tan_alpha*a_0 + b_0) else 0;
   e_r0 = pinion_runout*sin(theta_p0 + pinion_runout_phase) + gear_runout*sin(theta_p0*r_bp/r_bg + gear_runout_phase);
-  delta_0 = if N_0 > 0 then N_0/K_0 + e_r0 elseif N_0 < 0 then N_0/K_0 - backlash else 0;
+  (N_pairs0, a_pairs0, b_pairs0, delta_pairs0) = CEMG.MeshStiffness.staticPairContact(stiffness.k, stiffness.e,
+    stiffness.sg, stiffness.ss, e_r0, T_g0, mu, r_bg, tan_alpha, a_0, b_0);
+  N_0 = if not start_static then 0 elseif T_g0 >= 0 then (if pairs then N_pairs0 else T_g0/arm_0) else T_g0/r_bg;
+  F_0 = if start_static and T_g0 >= 0 then mu*N_0*(if pairs then a_pairs0 else a_0) else 0;
+  M_p0 = if start_static and T_g0 >= 0 then
+    mu*N_0*(if pairs then r_bp*tan_alpha*a_pairs0 + b_pairs0 else r_bp*tan_alpha*a_0 + b_0) else 0;
+  delta_0 = if N_0 > 0 then (if pairs then delta_pairs0 else N_0/K_0 + e_r0) elseif N_0 < 0 then N_0/K_0 - backlash
+    else 0;
   T_s0 = if start_static then r_bp*N_0 + M_p0 + B_p*w_m0 else 0;
   x_p = -F_0/k_px + x_p0;
   y_p = -N_0/k_py + y_p0;
@@ -193,22 +214,32 @@ equation
   K_mesh = stiffness.K;
   delta = y_p - y_g + r_bp*theta_p - r_bg*theta_g;
   ddelta = v_yp - v_yg + r_bp*w_p - r_bg*w_g;
-  C_mesh = 2*zeta*sqrt(K_mesh*m_e);
   // runout (eccentricity) of pinion and gear projected on the line of action: an initial separation of every
   // pair alike (Velex & Maatar, JSV 191 (1996) 629-660; docs/faults.md); the damping acts on the rate of
-  // delta - e_r. The tables' per-pair profile deviations (v2) are not modelled here: the reader refuses them.
+  // delta - e_r.
   e_r = pinion_runout*sin(theta_p + pinion_runout_phase) + gear_runout*sin(theta_g + gear_runout_phase);
   de_r = pinion_runout*w_p*cos(theta_p + pinion_runout_phase) + gear_runout*w_g*cos(theta_g + gear_runout_phase);
-  // contact: drive flanks (delta > e_r), back flanks (delta < -backlash), else contact loss (N = 0); a contact
-  // only pushes. Conditions are noEvent(): the FMU's fixed-step integrator does not locate them either.
+  // per-pair contact (pairs: a table with profile deviations e_i, the FMU's pair_contacts): d_i = delta - e_i - e_r,
+  // F_el = sum k_i max(d_i, 0), the damping from the stiffness in contact K_c, friction shares N_i = N k_i d_i/F_el
+  // (Velex & Maatar 1996; docs/faults.md, The equations). It holds for delta >= -backlash; the back flanks, which
+  // the deviations do not touch, are the whole mesh's as below.
+  (F_pairs, K_c, a_pairs, b_pairs, Kd2_pairs, P_pairs) = CEMG.MeshStiffness.pairContact(stiffness.k, stiffness.dk,
+    stiffness.e, stiffness.de, stiffness.sg, stiffness.ss, delta, e_r, de_r, w_p);
+  // else the whole mesh: drive flanks (delta > e_r), back flanks (delta < -backlash), else contact loss (N = 0); a
+  // contact only pushes. Conditions are noEvent(): the FMU's fixed-step integrator does not locate them either.
   d_e = noEvent(if delta - e_r > 0 then delta - e_r elseif delta < -backlash then delta + backlash else 0);
-  N_mesh = noEvent(if delta - e_r > 0 then max(K_mesh*d_e + C_mesh*(ddelta - de_r), 0)
-    elseif delta < -backlash then min(K_mesh*d_e + C_mesh*ddelta, 0) else 0);
-  // sliding friction on the drive flanks, shared in proportion to the pair stiffness, sign reversing at the
-  // pitch point (seed eqs. (23)-(24)); moment arms r_b tan(alpha) +/- s_i along the line of action
-  F_fric = noEvent(if delta - e_r > 0 then mu*N_mesh*stiffness.a else 0);
-  M_p = noEvent(if delta - e_r > 0 then mu*N_mesh*(r_bp*tan_alpha*stiffness.a + stiffness.b) else 0);
-  M_g = noEvent(if delta - e_r > 0 then mu*N_mesh*(r_bg*tan_alpha*stiffness.a - stiffness.b) else 0);
+  F_el = noEvent(if pairs and delta >= -backlash then F_pairs else K_mesh*d_e);
+  Kd2 = noEvent(if pairs and delta >= -backlash then Kd2_pairs else K_mesh*d_e^2);
+  C_mesh = 2*zeta*sqrt(noEvent(if pairs and delta >= -backlash then K_c else K_mesh)*m_e);
+  N_mesh = noEvent(if (pairs and delta >= -backlash) or delta - e_r > 0 then max(F_el + C_mesh*(ddelta - de_r), 0)
+    elseif delta < -backlash then min(F_el + C_mesh*ddelta, 0) else 0);
+  // sliding friction on the drive flanks, shared in proportion to the pair forces (the pair stiffness without
+  // deviations), sign reversing at the pitch point (seed eqs. (23)-(24)); moment arms r_b tan(alpha) +/- s_i
+  f_a = noEvent(if pairs and delta >= -backlash then a_pairs else stiffness.a);
+  f_b = noEvent(if pairs and delta >= -backlash then b_pairs else stiffness.b);
+  F_fric = noEvent(if (pairs and delta >= -backlash) or delta - e_r > 0 then mu*N_mesh*f_a else 0);
+  M_p = noEvent(if (pairs and delta >= -backlash) or delta - e_r > 0 then mu*N_mesh*(r_bp*tan_alpha*f_a + f_b) else 0);
+  M_g = noEvent(if (pairs and delta >= -backlash) or delta - e_r > 0 then mu*N_mesh*(r_bg*tan_alpha*f_a - f_b) else 0);
   T_shaft = K_t*(theta_m - theta_p) + C_t*(w_m - w_p);
 
   // lateral motion on the bearings (seed eqs. (16)-(19))
@@ -226,13 +257,14 @@ equation
   der(E_Te) = T_e*w_m;
   der(E_load) = T_L*w_g;
   der(E_bearing) = c_px*v_xp^2 + c_py*v_yp^2 + c_gx*v_xg^2 + c_gy*v_yg^2;
-  der(E_mesh_damp) = (N_mesh - K_mesh*d_e)*ddelta;
+  der(E_mesh_damp) = (N_mesh - F_el)*ddelta;
   der(E_shaft_damp) = C_t*(w_m - w_p)^2;
   der(E_visc) = B_v*w_m^2 + B_p*w_p^2 + B_g*w_g^2;
   der(E_fric) = F_fric*(v_xp - v_xg) + M_p*w_p - M_g*w_g;
-  der(W_param) = 0.5*stiffness.dK*w_p*d_e^2 - noEvent(if delta - e_r > 0 then K_mesh*d_e*de_r else 0);
+  der(W_param) = noEvent(if pairs and delta >= -backlash then P_pairs
+    else 0.5*stiffness.dK*w_p*d_e^2 - (if delta - e_r > 0 then K_mesh*d_e*de_r else 0));
   E_kin = 0.5*(m_p*(v_xp^2 + v_yp^2) + m_g*(v_xg^2 + v_yg^2) + J_m*w_m^2 + I_p*w_p^2 + I_g*w_g^2);
-  E_pot = 0.5*(k_px*x_p^2 + k_py*y_p^2 + k_gx*x_g^2 + k_gy*y_g^2 + K_t*(theta_m - theta_p)^2 + K_mesh*d_e^2);
+  E_pot = 0.5*(k_px*x_p^2 + k_py*y_p^2 + k_gx*x_g^2 + k_gy*y_g^2 + K_t*(theta_m - theta_p)^2 + Kd2);
   E_balance = E_Te + W_param - (E_kin + E_pot - E_stored0) - E_bearing - E_mesh_damp - E_shaft_damp - E_visc
     - E_fric - E_load;
 

@@ -1,11 +1,12 @@
 within CEMG.MeshStiffness;
 function reduceRows
   "Rows theta_p, k_mesh, k_1, s_1, ... of a table to K, a, b per row (row n + 1 repeats row 1), as the FMU's reader"
-  input Real table[:, :] "Data rows of a table: theta_p_rad, k_mesh, k_1, s_1, ..., k_n, s_n";
+  input Real table[:, :] "Data rows of a table: theta_p_rad, k_mesh, k_1, s_1, ..., k_n, s_n (further columns ignored)";
+  input Integer n_pairs = div(size(table, 2) - 2, 2) "Number of pair slots n (a v2 row's e_i columns follow them)";
   output Real Kab[size(table, 1) + 1, 3] "K, a = sum k_i sgn(s_i)/sum k_i, b = sum k_i sgn(s_i) s_i/sum k_i";
 protected
   Integer n = size(table, 1);
-  Integer np = div(size(table, 2) - 2, 2);
+  Integer np = n_pairs;
   Real sk;
   Real sa;
   Real sb;
