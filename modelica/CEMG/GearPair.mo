@@ -288,6 +288,17 @@ x is perpendicular to it. theta_p, theta_g and theta_m are positive in the runni
   I_p w_p' = T_s - r_bp N - M_p - B_p w_p
   I_g w_g' = r_bg N + M_g - T_L - B_g w_g
 </pre>
+<p>With a table that holds profile deviations e_i (a v2 table: a spall, a pitch error), each tooth pair carries its
+own contact, as in the FMU (the initial separations of Velex &amp; Maatar, JSV 191 (1996) 629-660; docs/faults.md,
+The equations); on the back flanks (delta &lt; -backlash) the whole mesh acts as above:</p>
+<pre>
+  d_i  = delta - e_i(theta_p) - e_r,   F_el = sum k_i max(d_i, 0),   K_c = sum of k_i with d_i &gt; 0
+  N    = max(F_el + 2 zeta sqrt(K_c m_e) (d(delta)/dt - de_r/dt), 0)
+  friction of pair i: mu N_i sgn(s_i), N_i = N k_i d_i / F_el, moment arms as above
+  W_param' = sum_i [1/2 dk_i/dt d_i^2 - k_i d_i (de_i/dt + de_r/dt)],   E_pot (mesh) = 1/2 sum k_i max(d_i, 0)^2
+</pre>
+<p>The static start then solves sum k_i max(delta - e_i - e_r, 0) = N with the pairs taken in the order of their
+offsets, and the friction shares of the loaded pairs from three fixed-point rounds, as the FMU.</p>
 <p>K, a and b come from the mesh stiffness table (<a href=\"modelica://CEMG.MeshStiffness\">CEMG.MeshStiffness</a>):
 by default the file <code>stiffness_table</code> is read by an external C object with the FMU's reader and checks
 (the header's geometry must match Z_p, Z_g, module, pressure_angle and face_width); redeclare

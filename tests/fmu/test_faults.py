@@ -431,8 +431,9 @@ def test_a_separating_spall_lines_converge_at_the_default_step(tmp_path):
 
 def test_modelica_reader_reads_v2_and_its_model_refuses_deviations(tmp_path):
     """The shared C reader (compiled as the Modelica package includes it) reads a v2 table's stiffness and kinks
-    like the v1 table's plus the spall's four; CEMG.GearPair's external object refuses it in one line, since the
-    Modelica twin has no per-pair contact: never a silent drop of the deviations."""
+    like the v1 table's plus the spall's four; its whole-mesh opener cemg_stiffness_table_open refuses it in one
+    line, never a silent drop of the deviations. (CEMG.GearPair's external object opens v2 tables through
+    cemg_stiffness_pairs.c and takes the per-pair contact: tests/modelica/test_modelica_pairs.py.)"""
     import shutil
     import subprocess
 

@@ -265,3 +265,34 @@ def test_faulted_pair_at_speed_agrees_with_the_fmu(gear_fmu, tmp_path):
     e_te = np.max(np.abs(np.asarray(r["gear.E_Te"])))
     assert np.max(np.abs(np.asarray(r["gear.E_balance"]))) < 1e-6 * e_te
     assert np.max(np.abs(df["mechanical.E_balance"])) < 1e-6 * e_te
+
+
+@pytest.mark.slow
+def test_matrix_table_of_a_v2_file_gives_the_pairs_like_the_reader(pairs_lib, tmp_path):
+    """CEMG.MeshStiffness.Table(version = 2) with a v2 file's rows as the matrix (pairRows at parameter time,
+    interpolatePairs) gives each slot's k_i, e_i, friction shares and slopes as the C accessors give them for the
+    same file, over more than a revolution and backwards, and says that the rows hold deviations."""
+    rumoca = mt.rumoca_or_skip()
+    table = apply_faults(mt.downsample(healthy(), 50), ToothFaults(
+        spall_depth_m=8e-6, spall_length_m=4e-3, spall_position_m=0.0, pitch_error_m=1e-6))
+    path = write_table(tmp_path / "v2.txt", table)
+    rows = mt.table_rows(table)
+    src = f"""model T
+  CEMG.MeshStiffness.Table st(version = 2, table = {mt.modelica_matrix(np.hstack([rows, table.deviations]))},
+    theta_p = 8*time - 1);
+  Real dev = if st.deviations then 1 else 0;
+end T;"""
+    r = mt.load_model(rumoca, "T", src).simulate(t=(0.0, 1.0), dt=1e-3,
+                                                 config=rumoca.SimConfig(solver="bdf", rtol=1e-8, atol=1e-9))
+    theta = 8 * np.asarray(r.time) - 1
+    n = table.n_pairs
+    h = load(pairs_lib, path)
+    try:
+        want = np.array([np.concatenate(pair_lookup(pairs_lib, h, th, n)) for th in theta])
+    finally:
+        pairs_lib.cemg_table_free(h)
+    assert np.all(np.asarray(r["dev"]) == 1)
+    for c, (name, atol) in enumerate([("k", 1e-3), ("dk", 1e-2), ("e", 1e-18), ("de", 1e-15), ("sg", 1e-12),
+                                      ("ss", 1e-15)]):
+        got = np.column_stack([np.asarray(r[f"st.{name}[{i + 1}]"]) for i in range(n)])
+        np.testing.assert_allclose(got, want[:, c * n:(c + 1) * n], rtol=1e-9, atol=atol, err_msg=name)
