@@ -231,6 +231,28 @@ def empty_report(all_features: pd.DataFrame, convergence: pd.DataFrame, required
                       "", *vmd_convergence_section(convergence, required)]) + "\n"
 
 
+def crack_geometry_sentence(cfg) -> str:
+    """The crack geometry the study's cases simulate, as their largest crack's stiffness table states it (its
+    header's ``crack_model``): the seed paper's study must say which crack it reproduces, since the FE shows the
+    geometry decides how much stiffness a crack takes (docs/crack_model.md)."""
+    from cemg.study.case import Case, CaseError
+    from cemg.stiffness.table_file import read_table
+
+    cracked = [float(c) for c in cfg.cracks if float(c) > 0]
+    if not cracked:
+        return "Crack geometry: no cracked case."
+    try:
+        case = Case(crack_percent=max(cracked), load=cfg.loads[0])
+        model = read_table(case.table_path()).header.get("crack_model", "not stated in its table")
+    except CaseError as exc:
+        return f"Crack geometry: not read ({exc})."
+    seed = "Tian's straight crack at 45 deg towards the tip, the geometry of the seed paper's crack model" \
+        if case._default_geometry else "not the seed paper's geometry"
+    return (f"Crack geometry ({seed}; the table of {case.name}): {model}. With this geometry the mesh force "
+            "presses the crack faces shut over most of the path (docs/crack_model.md); `Case.crack_angle_deg` and "
+            "`crack_path = \"lefm\"` give the cracks that stay open (the map v2 compares them).")
+
+
 def report_markdown(cfg, tables: dict, features: pd.DataFrame, all_features: pd.DataFrame, required: bool,
                     dataset: str, figures: dict, out) -> str:
     """``report.md`` of a study: its bottom line and settings, the seed paper's claims tested, the sections of
@@ -245,6 +267,7 @@ def report_markdown(cfg, tables: dict, features: pd.DataFrame, all_features: pd.
              f"{', '.join(f'{k} (`{v}`)' for k, v in cfg.channels.items())}; noise seeds {list(cfg.seeds)}; "
              f"VMD K = {cfg.K}; TSA {cfg.points_per_rev} points per pinion revolution; LE (Rosenstein) and CD "
              "(Grassberger-Procaccia) with embedding dimension 3 and lag 1 (settings in `features.csv`).", "",
+             crack_geometry_sentence(cfg), "",
              *_claims_section(tables, cfg.K, len(FEATURES))]
     lines += vmd_convergence_section(tables["vmd_convergence"], required)
     lines += _tables_sections(tables)
