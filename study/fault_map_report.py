@@ -39,19 +39,27 @@ def base_condition(fmap: pd.DataFrame, base: dict | None = None) -> dict:
     if "gear_torque_Nm" not in b:
         counts = fmap.groupby("gear_torque_Nm").size()
         b["gear_torque_Nm"] = float(counts[counts == counts.max()].index.max())
-    b.setdefault("record_s", float(fmap["record_s"].max()))
+    if "record_s" not in b:   # the record most cells hold (the few long records are a variation of it)
+        counts = fmap.groupby("record_s").size()
+        b["record_s"] = float(counts[counts == counts.max()].index.max())
     for key in CONDITIONS:
         held = sorted(fmap[key].unique(), key=str)
-        if not any(_same(v, b[key]) for v in held):
+        if not any(_same(v, b[key], key) for v in held):
             raise ValueError(f"fault map report: the base condition's {key} = {b[key]!r} is not in the map "
                              f"(it holds {', '.join(map(str, held))}); pass base={{'{key}': ...}}")
     return b
 
 
-def _same(a, b) -> bool:
+#: conditions compared as nominal values: a commanded speed within 1 % is the same operating point (the FOC
+#: template holds 156.71 rad/s, 24.94 Hz, the speed the grid-fed motor runs at under "25 lb", against the grid's
+#: 25 Hz synchronous speed: one condition, "the pinion near 25 Hz")
+NOMINAL_RTOL = {"speed_Hz": 0.01}
+
+
+def _same(a, b, key: str | None = None) -> bool:
     if isinstance(a, str) or isinstance(b, str):
         return a == b
-    return bool(np.isclose(float(a), float(b), rtol=1e-9, atol=1e-12))
+    return bool(np.isclose(float(a), float(b), rtol=NOMINAL_RTOL.get(key, 1e-9), atol=1e-12))
 
 
 def at(fmap: pd.DataFrame, cond: dict) -> pd.DataFrame:
@@ -62,7 +70,7 @@ def at(fmap: pd.DataFrame, cond: dict) -> pd.DataFrame:
         if isinstance(value, str) or col.dtype == object or pd.api.types.is_string_dtype(col):
             keep &= (col == value).to_numpy(bool)
         else:
-            keep &= np.isclose(col.to_numpy(float), float(value), rtol=1e-9, atol=1e-12)
+            keep &= np.isclose(col.to_numpy(float), float(value), rtol=NOMINAL_RTOL.get(key, 1e-9), atol=1e-12)
     return fmap[keep]
 
 
@@ -208,19 +216,34 @@ def _why(auc: float, name: str | None) -> str:
             "signature is physically absent from the current's features at this condition.")
 
 
+def _variation_rows(d: pd.DataFrame, base: dict):
+    """(factor, load name, rows) per condition varied alone around the base: the rows of one fault type whose
+    other conditions are the base's, at each load the variation was run at (a supply variation at rated load
+    is a variation of the base at rated load), where the factor takes a value besides the base's."""
+    for factor in CONDITIONS:
+        torques = [base["gear_torque_Nm"]] if factor == "gear_torque_Nm" else sorted(d["gear_torque_Nm"].unique())
+        for torque in torques:
+            others = {k: base[k] for k in CONDITIONS if k != factor}
+            if factor != "gear_torque_Nm":
+                others["gear_torque_Nm"] = torque
+            rows = at(d, others)
+            if rows.empty or all(_same(v, base[factor], factor) for v in rows[factor].unique()):
+                continue   # nothing varied: the base table says it
+            yield factor, str(rows["load"].iloc[0]), rows
+
+
 def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) -> list:
     """How the answer for ``size`` moves with each condition varied alone around ``base`` (the other
     conditions at the base): per factor and value, each channel's lowest SNR (white noise) or, for a sensor
     preset, whether it detects and the preset's SNR both ways."""
     lines = []
-    for factor in CONDITIONS:
-        others = {k: base[k] for k in CONDITIONS if k != factor}
-        rows = at(d, others)
+    for factor, load, rows in _variation_rows(d, base):
         values = sorted(rows[factor].unique(), key=lambda v: (isinstance(v, str), v))
-        if all(_same(v, base[factor]) for v in values):   # nothing varied: the base table says it
-            continue
-        lines += [f"Varying the {FACTOR_WORDS[factor]} alone ({_size_words(size, unit)}; other conditions at the "
-                  "base):", ""]
+        # the size the variation ran (a one-factor block runs a fault type's largest size, or one below it)
+        size = float(rows.loc[~rows[factor].map(lambda v: _same(v, base[factor], factor)), "max_size"].max())
+        where = "" if factor == "gear_torque_Nm" else f" at {load}"
+        lines += [f"Varying the {FACTOR_WORDS[factor]} alone ({_size_words(size, unit)}{where}; other conditions at "
+                  "the base):", ""]
         if factor == "measurement":
             lines += ["| preset | SNR (fluctuating; as given) | vibration detects | current detects |", "|---|---|---|---|"]
             for value in values:
@@ -231,7 +254,7 @@ def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) ->
                 for ch in ("vibration", "current"):
                     a = g[(g["channel"] == ch) & (g["method"] == ANY)]
                     hit = a["smallest_size"].dropna()
-                    cells.append(f"{_size_words(hit.min(), unit) if len(hit) else 'nothing'}")
+                    cells.append("-" if a.empty else f"{_size_words(hit.min(), unit) if len(hit) else 'nothing'}")
                 snr = g[g["method"] == ANY].groupby("channel")[["snr_fluctuating_db", "snr_as_given_db"]].mean()
                 snr_txt = "; ".join(f"{ch} {r.snr_fluctuating_db:+.1f} / {r.snr_as_given_db:+.1f} dB"
                                     for ch, r in snr.iloc[::-1].iterrows())

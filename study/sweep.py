@@ -95,16 +95,32 @@ class SweepError(CemgError, RuntimeError):
 
 # ------------------------------------------------------------------------------------------ identities
 
+#: the modules of cemg.study whose code computes an analysis artefact from a run (the tasks, the record and
+#: channel readers); the rest of the package (reports, figures, the study's CLI) only reads the artefacts, so
+#: a change there recomputes nothing (a report fix must not throw away an hour of methods tasks)
+STUDY_ANALYSIS_MODULES = ("cemg.study.sweep", "cemg.study.channels")
+
+
 @lru_cache(maxsize=None)
 def _package_code_hash(package: str) -> str:
-    """SHA-256 of the Python sources of a cemg package (the "code version" of what it computes)."""
-    import importlib
-
-    root = Path(importlib.import_module(package).__file__).resolve().parent
+    """SHA-256 of the Python sources of a cemg package (the "code version" of what it computes); for a module
+    of cemg.study, of :data:`STUDY_ANALYSIS_MODULES` and that module only (a package's other modules then
+    decide nothing the artefact holds)."""
     h = hashlib.sha256()
-    for f in sorted(root.glob("*.py")):
+    for f in code_files(package):
         h.update(f.name.encode() + b"\0" + f.read_bytes())
     return h.hexdigest()
+
+
+def code_files(package: str) -> list[Path]:
+    """The source files whose content is the code version of ``package`` (:func:`_package_code_hash`)."""
+    import importlib
+
+    module = Path(importlib.import_module(package).__file__).resolve()
+    if module.name == "__init__.py":
+        return sorted(module.parent.glob("*.py"))
+    names = dict.fromkeys([*STUDY_ANALYSIS_MODULES, package]) if package.startswith("cemg.study.") else [package]
+    return sorted(Path(importlib.import_module(n).__file__).resolve() for n in names)
 
 
 def _code_version(*packages: str) -> dict:

@@ -121,3 +121,16 @@ def test_mcsa_of_a_field_oriented_drive_reads_the_lines_around_its_own_frequency
     f_drive = float(np.mean(df["drive.w_e"].to_numpy())) / (2 * math.pi)
     assert f_s == pytest.approx(f_drive, abs=1e-3)
     assert 1.0 < f_s - 50.0 < 3.0
+
+
+def test_a_report_change_recomputes_no_analysis():
+    """The analysis artefacts' code version is the analysis package and the study modules that compute them
+    (the tasks, the record and channel readers), not the reports: fixing a report's text must not throw away
+    the map's methods tasks, while a change to the tasks' code must recompute them."""
+    from cemg.study.sweep import code_files
+
+    names = {f.name for f in code_files("cemg.study.sweep")}
+    assert {"sweep.py", "channels.py"} <= names
+    assert not names & {"report_text.py", "fault_map_report.py", "map_report.py", "report.py", "study.py"}
+    assert {f.name for f in code_files("cemg.study.dataset")} == {"sweep.py", "channels.py", "dataset.py"}
+    assert "pipeline.py" in {f.name for f in code_files("cemg.analysis")}   # a package: every module
