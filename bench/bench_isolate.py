@@ -105,42 +105,38 @@ def hand_back_s(path: Path, repeat: int = 3) -> tuple:
     return best["decode"], best["pickle"], best["map"]
 
 
-def cli_runs(repeat: int, folder: Path) -> list:
-    """(unsupervised, supervised) wall seconds of ``cemg simulate default``, alternated, each a new process."""
+def _alternated(label: str, repeat: int, command) -> list:
+    """(unsupervised, supervised) wall seconds of ``command(isolate)`` (a command line), alternated so that a
+    change of the machine's load hits both, each a new process; prints each run's pair and ratio."""
     out = []
     for r in range(repeat):
         times = {}
         for isolate in ((False, True) if r % 2 == 0 else (True, False)):
-            cmd = [sys.executable, "-m", "cemg", "simulate", "default", "-o", str(folder / f"cli_{isolate}.parquet"),
-                   "--no-progress"] + ([] if isolate else ["--no-isolate"])
             t = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(command(isolate) + ([] if isolate else ["--no-isolate"]), check=True,
+                           stdout=subprocess.DEVNULL)
             times[isolate] = time.perf_counter() - t
         out.append((times[False], times[True]))
-        print(f"cemg simulate {r + 1}: --no-isolate {times[False]:6.2f} s   supervised {times[True]:6.2f} s   "
+        print(f"{label} {r + 1}: --no-isolate {times[False]:6.2f} s   supervised {times[True]:6.2f} s   "
               f"ratio {times[True] / times[False]:5.3f}")
     return out
+
+
+def cli_runs(repeat: int, folder: Path) -> list:
+    """(unsupervised, supervised) wall seconds of ``cemg simulate default``, alternated, each a new process."""
+    return _alternated("cemg simulate", repeat, lambda isolate: [
+        sys.executable, "-m", "cemg", "simulate", "default", "-o", str(folder / f"cli_{isolate}.parquet"),
+        "--no-progress"])
 
 
 def job_runs(repeat: int, folder: Path) -> list:
     """(unsupervised, supervised) wall seconds of the default job, ``cemg run`` (the simulation and its
     analysis; its README command) against ``cemg run --no-isolate``, alternated, each a new process."""
-    out = []
     # untimed first: the analysis kernels compile on a machine's first analysis (bench_first_analysis.py)
     subprocess.run([sys.executable, "-m", "cemg", "run", "--output-dir", str(folder / "job_warm"), "--no-progress",
                     "--no-isolate"], check=True, stdout=subprocess.DEVNULL)
-    for r in range(repeat):
-        times = {}
-        for isolate in ((False, True) if r % 2 == 0 else (True, False)):
-            cmd = [sys.executable, "-m", "cemg", "run", "--output-dir", str(folder / f"job_{isolate}"),
-                   "--no-progress"] + ([] if isolate else ["--no-isolate"])
-            t = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-            times[isolate] = time.perf_counter() - t
-        out.append((times[False], times[True]))
-        print(f"cemg run {r + 1}: --no-isolate {times[False]:6.2f} s   supervised {times[True]:6.2f} s   "
-              f"ratio {times[True] / times[False]:5.3f}")
-    return out
+    return _alternated("cemg run", repeat, lambda isolate: [
+        sys.executable, "-m", "cemg", "run", "--output-dir", str(folder / f"job_{isolate}"), "--no-progress"])
 
 
 def main(argv=None) -> int:
