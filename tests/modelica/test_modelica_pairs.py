@@ -118,7 +118,7 @@ def test_pair_accessors_read_the_v2_columns(pairs_lib, tmp_path):
 def test_modelica_external_object_reads_a_v2_table(tmp_path):
     """Compiled as a Modelica tool includes both C files (the ExternalTable constructor and the per-pair
     functions in one translation unit, ModelicaUtilities.h a stub): no warning beyond the unused ones, and the
-    constructor now opens a spall's v2 table (the reader's own cemg_stiffness_table_open, unchanged, refuses it)."""
+    constructor now opens a spall's v2 table (the reader's whole-mesh cemg_stiffness_table_open refuses it)."""
     cc = cc_or_skip()
     (tmp_path / "ModelicaUtilities.h").write_text("void ModelicaFormatError(const char *fmt, ...);\n")
     main = tmp_path / "main.c"

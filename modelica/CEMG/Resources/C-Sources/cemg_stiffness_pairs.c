@@ -4,18 +4,15 @@
  * GearPair FMU also compiles (cemg_stiffness_table.c, included below; this file is not part of any FMU).
  *
  * - cemg_stiffness_pairs_open: reads and checks the table file as cemg_stiffness_table_open does, but keeps a v2
- *   table with profile deviations e_i (that function refuses it, since the Modelica model once had no per-pair
- *   contact; it is kept unchanged because the FMU's reader file must not change);
+ *   table with profile deviations e_i (that function, a whole-mesh lookup, refuses it);
  * - cemg_stiffness_pairs_lookup: per pair slot i the linear periodic interpolation of k_i (N/m), dk_i/dtheta,
  *   e_i (m), de_i/dtheta and the friction shares sgn(s_i), sgn(s_i) s_i (m) at the pinion angle, in arrays of a
  *   fixed length n (the slots beyond the table's n_pairs, and every slot of a table without deviations, read 0);
  * - cemg_stiffness_pairs_has_deviations: 1 for a table with some e_i != 0 (the GearPair then takes the per-pair
  *   contact), else 0.
  *
- * The interpolation is the FMU's cemg_table_pairs (cemg_stiffness_table.c), which that file compiles only for the
- * FMU and the standalone library; it is written out here again over the same arrays (pk, pe, psg, pss) so that the
- * reader file stays byte for byte what the FMU was built from. tests/modelica/test_modelica_pairs.py checks the
- * two against each other.
+ * The interpolation is the FMU's own cemg_table_pairs (cemg_stiffness_table.c); this file only sizes its output
+ * to the Modelica arrays. tests/modelica/test_modelica_pairs.py checks the accessors against the file.
  *
  * Ways to use it: included by the Modelica functions' Include annotations (ModelicaUtilities.h, errors raised
  * with ModelicaFormatError); or compiled with -DCEMG_STANDALONE, a plain C library (the tests load it with ctypes).
@@ -37,22 +34,17 @@ CEMG_PAIRS_API void cemg_pairs_lookup(const CemgTable *T, double theta, int n, d
                                       double *de, double *sg, double *ss) {
     for (int i = 0; i < n; i++) k[i] = dk[i] = e[i] = de[i] = sg[i] = ss[i] = 0.0;
     if (!T->pk || !T->has_dev) return;
-    double u = theta * T->inv_dth;
-    u -= T->n * floor(u / T->n);
-    if (!(u >= 0.0 && u < T->n)) u = 0.0; /* NaN/inf angle: row 0, as cemg_table_interp */
-    int j = (int)u;
-    if (j >= T->n) j = T->n - 1;
-    if (j < 0) j = 0;
-    const double f = u - j;
+    double pk[CEMG_MAX_PAIRS], pdk[CEMG_MAX_PAIRS], pe[CEMG_MAX_PAIRS], pde[CEMG_MAX_PAIRS], psg[CEMG_MAX_PAIRS],
+        pss[CEMG_MAX_PAIRS];
+    cemg_table_pairs(T, theta, pk, pdk, pe, pde, psg, pss); /* the FMU's own interpolation */
     const int np = T->n_pairs < n ? T->n_pairs : n;
-    const size_t r0 = (size_t)j * (size_t)T->n_pairs, r1 = r0 + (size_t)T->n_pairs;
     for (int i = 0; i < np; i++) {
-        k[i] = T->pk[r0 + i] + f * (T->pk[r1 + i] - T->pk[r0 + i]);
-        dk[i] = (T->pk[r1 + i] - T->pk[r0 + i]) * T->inv_dth;
-        e[i] = T->pe[r0 + i] + f * (T->pe[r1 + i] - T->pe[r0 + i]);
-        de[i] = (T->pe[r1 + i] - T->pe[r0 + i]) * T->inv_dth;
-        sg[i] = T->psg[r0 + i] + f * (T->psg[r1 + i] - T->psg[r0 + i]);
-        ss[i] = T->pss[r0 + i] + f * (T->pss[r1 + i] - T->pss[r0 + i]);
+        k[i] = pk[i];
+        dk[i] = pdk[i];
+        e[i] = pe[i];
+        de[i] = pde[i];
+        sg[i] = psg[i];
+        ss[i] = pss[i];
     }
 }
 

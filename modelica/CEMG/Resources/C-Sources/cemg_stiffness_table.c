@@ -494,10 +494,10 @@ static CEMG_INLINE void cemg_table_interp(const CemgTable *T, double theta, doub
     *b = T->b[j] + f * (T->b[j + 1] - T->b[j]);
 }
 
-#if defined(CEMG_TABLE_CORE_ONLY) || defined(CEMG_STANDALONE)
 /* Per pair i < n_pairs at theta (rad), for a table with has_dev: the linear periodic interpolation of k_i (N/m),
  * its slope dk_i/dtheta, e_i (m), de_i/dtheta and the friction shares sgn(s_i), sgn(s_i) s_i (m), as
- * cemg_table_interp does for K. No allocation (the FMU's step loop). */
+ * cemg_table_interp does for K. No allocation (the FMU's step loop). Compiled for every user: the FMU, the
+ * standalone library and the Modelica package's per-pair accessors (cemg_stiffness_pairs.c). */
 static CEMG_INLINE void cemg_table_pairs(const CemgTable *T, double theta, double *k, double *dk, double *e,
                                          double *de, double *sg, double *ss) {
     double u = theta * T->inv_dth;
@@ -519,6 +519,7 @@ static CEMG_INLINE void cemg_table_pairs(const CemgTable *T, double theta, doubl
     }
 }
 
+#if defined(CEMG_TABLE_CORE_ONLY) || defined(CEMG_STANDALONE)
 /* Rotation (rad, > guard) from the pinion angle theta (rad) to the first kink angle more than guard (rad)
  * away in the direction of rotation (forward != 0: increasing angle), over the periodic revolution;
  * HUGE_VAL when the table records no kinks. Binary search, no allocation (called in the FMU's step loop). */
@@ -642,9 +643,10 @@ static void *cemg_stiffness_table_open(const char *fileName, int Z_p, int Z_g, d
     CemgTable *T = cemg_table_load(fileName, Z_p, Z_g, module, pressure_angle, face_width, err, sizeof err);
     if (!T) ModelicaFormatError("CEMG.GearPair: %s", err);
     if (T->has_dev) {
-        /* never a silent wrong number: the Modelica twin has no per-pair contact (docs/faults.md) */
+        /* never a silent wrong number: this opener's whole-mesh lookup has no per-pair contact (docs/faults.md) */
         cemg_msg(err, sizeof err, "stiffness_table '%s' has profile deviations e_i (a v2 table of a spall or pitch "
-                 "error): CEMG.GearPair does not model them; use the GearPair FMU", T->path);
+                 "error): the whole-mesh lookup would drop them; open it with cemg_stiffness_pairs_open "
+                 "(CEMG.GearPair does) or use the GearPair FMU", T->path);
         cemg_table_free(T);
         ModelicaFormatError("CEMG.GearPair: %s", err);
     }
