@@ -24,15 +24,25 @@ GEAR_SSV = "resources/mechanical.ssv"
 LOG = '<cemg:Log variable="mechanical.y_p" />'
 
 
+def export_short_default(d: Path, duration_s: float = 0.005) -> Path:
+    """The default scenario with short windows (2 ms settling, ``duration_s`` logged) exported as ``d/system.ssp``
+    (the SSP tests of tests/cosim share it)."""
+    scenario = d / "default_short.toml"
+    scenario.write_text(DEFAULT.read_text().replace("settle_time_s = 1.0", "settle_time_s = 0.002")
+                        .replace("duration_s = 4.0", f"duration_s = {duration_s:g}"))
+    return export_ssp(scenario, d / "system.ssp")
+
+
+def members_of(ssp: Path) -> dict:
+    """name -> bytes of an SSP archive's members."""
+    with zipfile.ZipFile(ssp) as zf:
+        return {i.filename: zf.read(i) for i in zf.infolist()}
+
+
 @pytest.fixture(scope="module")
 def members(tmp_path_factory, gear_fmu, motor_fmu):
     """name -> bytes of the default scenario (short windows) exported as an SSP."""
-    d = tmp_path_factory.mktemp("exported")
-    scenario = d / "default_short.toml"
-    scenario.write_text(DEFAULT.read_text().replace("settle_time_s = 1.0", "settle_time_s = 0.002")
-                        .replace("duration_s = 4.0", "duration_s = 0.005"))
-    with zipfile.ZipFile(export_ssp(scenario, d / "system.ssp")) as zf:
-        return {i.filename: zf.read(i) for i in zf.infolist()}
+    return members_of(export_short_default(tmp_path_factory.mktemp("exported")))
 
 
 def pack(path: Path, members: dict, infos: dict | None = None) -> Path:

@@ -14,18 +14,14 @@ import pytest
 
 from cemg.cosim.cosim_master import run_scenario
 from cemg.cosim.scenario import ScenarioError, parse_scenario
-from cemg.cosim.ssp import export_ssp, load_ssp
+from cemg.cosim.ssp import load_ssp
 
-from test_hostile_ssp import DEFAULT, GEAR_SSV, SSD, pack, with_ssd
+from test_hostile_ssp import GEAR_SSV, SSD, export_short_default, pack, with_ssd
 
 
 @pytest.fixture(scope="module")
 def ssp1(tmp_path_factory, gear_fmu, motor_fmu):
-    d = tmp_path_factory.mktemp("ssp1")
-    scenario = d / "default_short.toml"
-    scenario.write_text(DEFAULT.read_text().replace("settle_time_s = 1.0", "settle_time_s = 0.002")
-                        .replace("duration_s = 4.0", "duration_s = 0.001"))
-    return export_ssp(scenario, d / "system.ssp")
+    return export_short_default(tmp_path_factory.mktemp("ssp1"), duration_s=0.001)
 
 
 def as_ssp2(ssp1) -> dict:

@@ -3,27 +3,21 @@ the form OMSimulator writes for values set on the system, reaches that component
 (the same bits); a name that is no component's variable, or a value bound on the system and on the component,
 is one line."""
 import re
-import zipfile
 
 import numpy as np
 import pytest
 
 from cemg.cosim.cosim_master import run_scenario
-from cemg.cosim.ssp import export_ssp, load_ssp
+from cemg.cosim.ssp import load_ssp
 
-from test_hostile_ssp import DEFAULT, SSD, pack, refused, with_ssd
+from test_hostile_ssp import SSD, export_short_default, members_of, pack, refused, with_ssd
 
 
 
 @pytest.fixture(scope="module")
 def members(tmp_path_factory, gear_fmu, motor_fmu):
     """name -> bytes of the default scenario (short windows) exported as an SSP (the motor's values on it)."""
-    d = tmp_path_factory.mktemp("exported")
-    scenario = d / "default_short.toml"
-    scenario.write_text(DEFAULT.read_text().replace("settle_time_s = 1.0", "settle_time_s = 0.002")
-                        .replace("duration_s = 4.0", "duration_s = 0.005"))
-    with zipfile.ZipFile(export_ssp(scenario, d / "system.ssp")) as zf:
-        return {i.filename: zf.read(i) for i in zf.infolist()}
+    return members_of(export_short_default(tmp_path_factory.mktemp("exported")))
 
 
 ELECTRICAL_BINDING = '<ssd:ParameterBinding type="application/x-ssp-parameter-set" source="resources/electrical.ssv" />'
