@@ -279,7 +279,7 @@ def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Pat
     """Smallest size detected, one panel per channel x load at the base condition and the base record: rows =
     methods (then any, any_bonferroni), columns = the white-noise SNR. None (no figure) where the fault was not
     run at the base condition."""
-    from cemg.study.report_figures import _plt
+    from cemg.study.report_figures import _plt, method_snr_panel
 
     plt = _plt()
     d = at(fmap[(fmap["fault_type"] == fault_type) & (fmap["measurement"] == AWGN)],
@@ -292,23 +292,10 @@ def heat_map(fmap: pd.DataFrame, fault_type: str, base: dict, path: Path) -> Pat
     top = float(d["max_size"].max())
     fig, axes = plt.subplots(len(channels), len(loads), figsize=(max(5.0, 3.3 * len(loads)),
                                                                  0.3 * 19 * len(channels) + 1), squeeze=False)
-    cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
     for i, ch in enumerate(channels):
         for j, load in enumerate(loads):
-            g = d[(d["channel"] == ch) & (d["load"] == load)]
-            snrs = sorted(g["snr_db"].unique())
-            meths = list(dict.fromkeys(g["method"]))
-            grid = g.pivot_table(index="method", columns="snr_db", values="smallest_size", aggfunc="first",
-                                 dropna=False).reindex(index=meths, columns=snrs).to_numpy(float)
-            ax = axes[i][j]
-            ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=top, aspect="auto")
-            for (r, c), v in np.ndenumerate(grid):
-                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6,
-                        color="w" if np.isfinite(v) and v > 0.6 * top else "k")   # readable on the dark end
-            ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
-            ax.set_yticks(range(len(meths)), meths if j == 0 else [""] * len(meths), fontsize=6)
-            ax.set_title(f"{ch}, {load}", fontsize=8)
-            ax.set_xlabel(f"SNR, dB ({g['snr_reference'].iloc[0].replace('_', ' ')})", fontsize=7)
+            method_snr_panel(axes[i][j], d[(d["channel"] == ch) & (d["load"] == load)], "smallest_size", top,
+                             first_column=j == 0, title=f"{ch}, {load}")
     fig.suptitle(f"{fault_type.replace('_', ' ')}: smallest size detected ({unit}, AUC >= {AUC_DETECTED:g}; '-': none)\n"
                  f"{base['supply']}, {base['speed_Hz']:g} Hz, mu {base['friction_mu']:g}, record {base['record_s']:g} s",
                  fontsize=9)

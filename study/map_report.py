@@ -167,7 +167,7 @@ def _snr_text(snr_db: float, reference: str) -> str:
 
 def heat_map(dmap: pd.DataFrame, record_s: float, path: Path) -> Path:
     """One panel per channel x load: methods x SNR, the smallest detected crack level (%)."""
-    from cemg.study.report_figures import _plt
+    from cemg.study.report_figures import _plt, method_snr_panel
 
     plt = _plt()
     d = dmap[dmap["record_s"] == record_s]
@@ -176,25 +176,10 @@ def heat_map(dmap: pd.DataFrame, record_s: float, path: Path) -> Path:
     levels = sorted({c for c in d["smallest_crack_percent"].dropna()})
     fig, axes = plt.subplots(len(channels), len(loads), figsize=(3.3 * len(loads), 0.32 * 14 * len(channels) + 1),
                              squeeze=False)
-    cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
     for i, ch in enumerate(channels):
         for j, load in enumerate(loads):
-            g = d[(d["channel"] == ch) & (d["load"] == load)]
-            snrs = sorted(g["snr_db"].unique())
-            meths = list(dict.fromkeys(g["method"]))
-            grid = g.pivot_table(index="method", columns="snr_db", values="smallest_crack_percent", aggfunc="first",
-                                 dropna=False).reindex(index=meths, columns=snrs)
-            ax = axes[i][j]
-            ax.imshow(np.ma.masked_invalid(grid.to_numpy(float)), cmap=cmap, vmin=0, vmax=max(levels or [60]),
-                      aspect="auto")
-            for (r, c), v in np.ndenumerate(grid.to_numpy(float)):
-                ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6)
-            ref = g["snr_reference"].iloc[0]
-            ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
-            ax.set_yticks(range(len(meths)), meths if j == 0 else [""] * len(meths), fontsize=6)
-            ax.set_title(f"{ch}, {load}", fontsize=8)
-            ax.set_xlabel(f"SNR, dB ({ref.replace('_', ' ')} part)" if ref == "fluctuating"
-                          else f"SNR, dB ({ref.replace('_', ' ')})", fontsize=7)
+            method_snr_panel(axes[i][j], d[(d["channel"] == ch) & (d["load"] == load)], "smallest_crack_percent",
+                             max(levels or [60]), first_column=j == 0, title=f"{ch}, {load}")
     fig.suptitle(f"Smallest crack level (%) detected, AUC >= {AUC_DETECTED:g}, record {record_s:g} s "
                  "('-': none up to the largest level)", fontsize=9)
     fig.tight_layout()

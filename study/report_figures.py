@@ -25,6 +25,27 @@ def _plt():
     return plt
 
 
+def method_snr_panel(ax, g: pd.DataFrame, value: str, vmax: float, *, first_column: bool, title: str) -> None:
+    """One heat-map panel of a detectability map: rows = the methods of ``g`` (in their order), columns = its SNRs
+    (``snr_db``; +inf "free"), colour and text = ``value`` (the smallest level or size detected; "-" none), the
+    method names only in the first column of panels."""
+    plt = _plt()
+    snrs = sorted(g["snr_db"].unique())
+    meths = list(dict.fromkeys(g["method"]))
+    grid = g.pivot_table(index="method", columns="snr_db", values=value, aggfunc="first",
+                         dropna=False).reindex(index=meths, columns=snrs).to_numpy(float)
+    ax.imshow(np.ma.masked_invalid(grid), cmap=plt.get_cmap("viridis_r").with_extremes(bad="0.85"), vmin=0,
+              vmax=vmax, aspect="auto")
+    for (r, c), v in np.ndenumerate(grid):
+        ax.text(c, r, "-" if not np.isfinite(v) else f"{v:g}", ha="center", va="center", fontsize=6,
+                color="w" if np.isfinite(v) and v > 0.6 * vmax else "k")   # readable on the dark end
+    ax.set_xticks(range(len(snrs)), ["free" if not np.isfinite(s) else f"{s:+g}" for s in snrs], fontsize=6)
+    ax.set_yticks(range(len(meths)), meths if first_column else [""] * len(meths), fontsize=6)
+    ax.set_title(title, fontsize=8)
+    ref = g["snr_reference"].iloc[0]
+    ax.set_xlabel(f"SNR, dB ({ref.replace('_', ' ')}{' part' if ref == 'fluctuating' else ''})", fontsize=7)
+
+
 def fig_feature_bars(summary: pd.DataFrame, feature: str, channel: str, path: Path, label: str) -> Path:
     """Bars of one feature per VMD mode, one bar per crack level, error bars = 1 sd over the seeds;
     one panel per load and SNR (seed paper Figs. 10-13)."""
