@@ -454,17 +454,21 @@ class Case(_ToothFaultFields):
         doc["labels"] = {**self.labels(), **self._condition_labels(fmus, gear_alias, motor)}
         return doc
 
+    def _drive(self, fmus: dict) -> dict | None:
+        """The template's drive FMU (the one with a speed reference input), or None for a grid supply."""
+        drives = [f for f in fmus.values() if SPEED_REFERENCE_INPUT in (f.get("inputs") or {})]
+        if len(drives) > 1:
+            raise CaseError(f"case {self.name}: template {self.template} has {len(drives)} FMUs with a "
+                            f"{SPEED_REFERENCE_INPUT} input; one drive is allowed")
+        return drives[0] if drives else None
+
     def _set_speed(self, fmus: dict, motor: dict) -> None:
         """``speed_Hz`` into the template's FMUs (the knob's docstring above): the drive's speed reference and
         hold frequency, or the grid's frequency and its V/f voltage; the motor's hold frequency either way."""
         poles = int(motor.get("P", 4))
         f_e = 0.5 * poles * float(self.speed_Hz)      # electrical frequency of the synchronous speed, Hz
-        drives = [f for f in fmus.values() if SPEED_REFERENCE_INPUT in (f.get("inputs") or {})]
-        if len(drives) > 1:
-            raise CaseError(f"case {self.name}: template {self.template} has {len(drives)} FMUs with a "
-                            f"{SPEED_REFERENCE_INPUT} input; speed_Hz needs one drive")
-        if drives:
-            drive = drives[0]
+        drive = self._drive(fmus)
+        if drive is not None:
             drive["inputs"][SPEED_REFERENCE_INPUT] = 2.0 * math.pi * float(self.speed_Hz)
             params = drive.setdefault("parameters", {})
             if params.get("f_hold", 0.0):     # a sinusoidal hold (f_hold = 0: a zero-order hold, the PWM mode)
@@ -479,14 +483,12 @@ class Case(_ToothFaultFields):
         leaves it to the template: ``supply`` (the template's name), ``speed_Hz`` (the commanded shaft speed,
         Hz: the drive's speed reference, or the synchronous speed of the grid's frequency) and ``friction_mu``
         (the gear pair's, else its FMU's default)."""
-        drives = [f for f in fmus.values() if SPEED_REFERENCE_INPUT in (f.get("inputs") or {})]
-        poles = int(motor.get("P", 4))
-        if self.speed_Hz is not None:
-            speed = float(self.speed_Hz)
-        elif drives:
-            speed = float(drives[0]["inputs"][SPEED_REFERENCE_INPUT]) / (2.0 * math.pi)
+        # after _set_speed: the drive's reference, or the grid's frequency, holds the commanded speed either way
+        drive = self._drive(fmus)
+        if drive is not None:
+            speed = float(drive["inputs"][SPEED_REFERENCE_INPUT]) / (2.0 * math.pi)
         else:
-            speed = float(motor.get("f_s", 50.0)) / (0.5 * poles)
+            speed = float(motor.get("f_s", 50.0)) / (0.5 * int(motor.get("P", 4)))
         gear = fmus[gear_alias]
         mu = gear.get("parameters", {}).get("mu")
         if mu is None:

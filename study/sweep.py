@@ -681,14 +681,12 @@ def _read_phases(run_path: str, meta: dict, column: str) -> tuple:
     from cemg.study.channels import _recorded_values, alias_of
 
     alias = alias_of(column)
-    fmu = meta.get("fmus", {}).get(alias, {})
     values = _recorded_values(meta, alias)
     have = set(read_metadata(run_path)["columns"])
     currents = [f"{alias}.{n}" for n in PHASE_CURRENTS[:2]]
     if not all(c in have for c in currents):
         return None, None, None
-    fed = any(t.split(" -> ")[-1] == f"{alias}.v_as" for t in meta.get("connections", [])) or \
-        "v_as" in (fmu.get("inputs") or {})
+    fed = _voltage_fed(meta, alias)
     terminals = [f"{alias}.{n}" for n in TERMINAL_VOLTAGES]
     internal = {"V_ll", "f_s"} <= set(values) and not fed
     read = currents + (terminals if not internal and all(c in have for c in terminals) else [])
@@ -702,6 +700,13 @@ def _read_phases(run_path: str, meta: dict, column: str) -> tuple:
     return phases, None if r_s is None else float(r_s), None if poles is None else int(poles)
 
 
+def _voltage_fed(meta: dict, alias: str) -> bool:
+    """Whether the run's motor FMU ``alias`` is fed its phase voltages by another FMU or an input table (a drive,
+    a grid) rather than making its own supply."""
+    return any(t.split(" -> ")[-1] == f"{alias}.v_as" for t in meta.get("connections", [])) or \
+        "v_as" in (meta.get("fmus", {}).get(alias, {}).get("inputs") or {})
+
+
 def _supply_freq(meta: dict, column: str, phases: dict | None, fs: float) -> float:
     """The supply frequency MCSA reads the current's sidebands around, Hz: the motor's own ``f_s`` where it
     makes its supply (an internal sinusoid at exactly that frequency), else, where a drive or a grid FMU feeds it,
@@ -712,8 +717,7 @@ def _supply_freq(meta: dict, column: str, phases: dict | None, fs: float) -> flo
     from cemg.study.channels import _recorded_values, alias_of, supply_freq_of
 
     alias = alias_of(column)
-    fed = any(t.split(" -> ")[-1] == f"{alias}.v_as" for t in meta.get("connections", [])) or \
-        "v_as" in (meta.get("fmus", {}).get(alias, {}).get("inputs") or {})
+    fed = _voltage_fed(meta, alias)
     if fed and phases is not None and {"i_as", "i_bs"} <= set(phases):
         i_a, i_b = phases["i_as"], phases["i_bs"]
         return fundamental_frequency(i_a, i_b, phases.get("i_cs", -(i_a + i_b)), fs)
