@@ -174,7 +174,7 @@ def fault_section(fmap: pd.DataFrame, fault_type: str, base: dict, *, figure: Pa
              f"{base['friction_mu']:g}, white noise; the lowest SNR from which each channel detects the fault "
              f"(best of the methods; in brackets corrected for their number; the best single method named):", "",
              "| load | record | size | vibration | current | best vibration method | best current method | "
-             "current against vibration |", "|---|---|---|---|---|---|---|---|"]
+             "current against vibration (best of the methods, uncorrected) |", "|---|---|---|---|---|---|---|---|"]
     never, here = [], at(d, where)
     if here.empty:
         lines[2:] = [f"Not run at the base condition ({', '.join(f'{k} = {v}' for k, v in where.items())}); "
@@ -260,7 +260,7 @@ def variations(d: pd.DataFrame, base: dict, size: float, unit: str, ref: str) ->
                                     for ch, r in snr.iloc[::-1].iterrows())
                 lines.append(f"| {value} | {snr_txt} | " + " | ".join(cells) + " |")
         else:
-            lines += [f"| {FACTOR_WORDS[factor]} | vibration from | current from | current against vibration | "
+            lines += [f"| {FACTOR_WORDS[factor]} | vibration from | current from | current against vibration (best of the methods, uncorrected) | "
                       "current noise-free AUC (best method) |", "|---|---|---|---|---|"]
             for value in values:
                 here = at(rows, {factor: value})
