@@ -12,9 +12,13 @@ from cemg.cosim.scenario import parse_scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "study" / "scenarios"
 
 
-def scenario(name: str, settle: float | None = None, duration: float | None = None, extra_log=(), **mech):
-    """A shipped scenario with the windows, the logged variables or mechanical parameters changed."""
+def scenario(name: str, settle: float | None = None, duration: float | None = None, extra_log=(),
+             coupling: str | None = None, **mech):
+    """A shipped scenario with the windows, the logged variables, the coupling (``"zoh"``, ``"extrapolate"``) or
+    mechanical parameters changed."""
     doc = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
+    if coupling is not None:
+        doc["simulation"]["coupling"] = coupling
     if settle is not None:
         doc["simulation"]["settle_time_s"] = settle
     if duration is not None:

@@ -386,15 +386,17 @@ def test_contact_loss_leaves_no_numerical_line(tmp_path, fault, y_max_m, i_max_a
     line at f_num = |1/h - N f_mesh| over 4 s (0.25 Hz bins; at 1 s the Hann leakage of the faults' own lines at
     k f_p is already 2e-13 m there) at most y_max_m in y_p and i_max_a in i_as. Before, a step ended on the
     clamp's kink only by chance and crossed each jump with one of its RK4 stages: spall 1.26e-12 m and 1.26e-9 A,
-    missing tooth 1.54e-11 m and 6.7e-8 A."""
+    missing tooth 1.54e-11 m and 6.7e-8 A. Under the zero-order-hold coupling, so that the line measures the FMU's
+    own integration: the default extrapolated coupling's step means modulate the motor torque with the step's
+    phase too, and the spall's line reads 3.46e-13 m there (5.83e-10 A; docs/faults.md)."""
     from cemg.cosim.cosim_master import run_scenario
 
     from shipped_scenarios import scenario
     from test_kinks import SETTLE, _at, _lines
 
     table = write_table(tmp_path / "fault.txt", apply_faults(HEALTHY, fault))
-    df = run_scenario(scenario("default", settle=SETTLE, duration=4.0, stiffness_table=str(table)), write=False,
-                      progress=False)
+    df = run_scenario(scenario("default", settle=SETTLE, duration=4.0, coupling="zoh", stiffness_table=str(table)),
+                      write=False, progress=False)
     f_p, f_num, sp = _lines(df)
     y, i = _at(sp["mechanical.y_p"], f_num), _at(sp["electrical.i_as"], f_num)
     print(f"{fault}: f_num {f_num:.3f} Hz, y_p {y:.2e} m, i_as {i:.2e} A "
